@@ -1,0 +1,1 @@
+"""Contact mechanics: Hertz, Kalker coefficients, creep-force laws, FASTSIM."""

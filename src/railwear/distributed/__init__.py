@@ -1,0 +1,1 @@
+"""Distributed runs: Dask simulation sets and remote components (Dask, file exchange)."""

@@ -1,0 +1,1 @@
+"""Input/output: configs, profile files, result datasets."""

@@ -1,0 +1,1 @@
+"""The paper's numerical studies on the benchmark, one command each."""

@@ -21,6 +21,7 @@ app = typer.Typer(
 # One line per stage package with commands; each module defines register(app: typer.Typer).
 _COMMAND_MODULES = [
     "railwear.evolution.commands",  # run, plot
+    "railwear.contact.commands",  # creep, creep-figures
 ]
 
 

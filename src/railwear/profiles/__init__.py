@@ -1,1 +1,14 @@
-"""Wheel and rail cross-section profiles: smooth representations, normals, curvature, standard profiles (S1002, UIC60)."""
+"""Wheel and rail cross-section profiles: smooth representations, normals, curvature, standard profiles (S1002, UIC60).
+
+Convention: y [m] lateral, positive to the field side of a right wheel/rail (flange and gauge
+face at -y); z [m] positive downward (wheel: radius increase; rail: depth below the origin).
+"""
+
+from .measures import flange_height, flange_thickness, flange_tip, gauge_point, qr_dimension
+from .profile import Profile, ProfileError
+from .standard import incline_rail, rail_top, s1002, s1002_radius_increase, uic60
+
+__all__ = [
+    "Profile", "ProfileError", "s1002", "s1002_radius_increase", "uic60", "incline_rail",
+    "rail_top", "flange_height", "flange_thickness", "flange_tip", "qr_dimension", "gauge_point",
+]

@@ -4,7 +4,7 @@ Simplified theory: the surface displacement is u = L t (t the traction on body 1
 flexibility [m/Pa]). Rolling steadily, a particle entering the patch at the leading edge
 x = +A(y) carries no traction; marching towards the trailing edge by a step h the traction that
 would keep it in adhesion is ``t_trial = t_prev - h w / L`` with the rigid slip
-``w = (xi - phi y, eta + phi x)``. If ``|t_trial| <= mu p`` the particle sticks (``t = t_trial``),
+``w = (xi - phi y, eta + phi x)`` taken at the middle of the step. If ``|t_trial| <= mu p`` the particle sticks (``t = t_trial``),
 otherwise it slips with ``t = mu p t_trial / |t_trial|`` (traction bound) and the slip
 velocity is ``v = V (L/h) (t - t_trial)``; frictional power density ``-t . v >= 0``.
 
@@ -117,7 +117,8 @@ def fastsim_kernel(
             p = pz[j, i] * scale
             pz[j, i] = p
             trial_x = tx - h * wx / flexibility
-            trial_y = ty - h * (eta + phi * x) / flexibility
+            # Rigid slip at the midpoint of the step (second order in the spin term).
+            trial_y = ty - h * (eta + phi * (x + 0.5 * h)) / flexibility
             trial = math.sqrt(trial_x * trial_x + trial_y * trial_y)
             bound = mu * p
             if trial <= bound:
@@ -154,7 +155,7 @@ def fastsim_kernel(
         # to the work rate of the forces.
         h = 0.5 * dx
         trial_x = tx - h * wx / flexibility
-        trial_y = ty - h * (eta - phi * half) / flexibility
+        trial_y = ty - h * (eta - phi * (half - 0.5 * h)) / flexibility
         exit_power = 0.5 * speed * flexibility * (tx * trial_x + ty * trial_y) * dy
         if exit_power > 0.0 and dx > 0.0:
             power_density[j, nx - 1] += exit_power / (dx * dy)
@@ -270,7 +271,7 @@ def fastsim_numpy(
     for i in range(nx):
         h = dx * (0.5 if i == 0 else 1.0)
         trial_x = tx - h * (xi - phi * y) / flexibility
-        trial_y = ty - h * (eta + phi * x[:, i]) / flexibility
+        trial_y = ty - h * (eta + phi * (x[:, i] + 0.5 * h)) / flexibility
         trial = np.hypot(trial_x, trial_y)
         bound = mu * pz[:, i]
         slipping = trial > bound

@@ -1,0 +1,273 @@
+"""The two-scale driver (paper sec. 4.1): wear collection, then geometry updating, repeated.
+
+The driver wires independent, swappable parts — a surface collector (model, surface
+representation, inner integrator, collection window), a geometry updater (wear law) and
+an outer scheme — and knows none of their insides. Per outer step it records one row:
+the surface u(T_i) and what its collection gave. It stops at the final slow time or at
+lift-off (F_N <= 0 anywhere in a window); the slow time of lift-off is the life.
+
+After every outer step the store is rewritten with all rows and a checkpoint, so
+:func:`resume` continues a killed run and gives the same result as an uninterrupted one
+(the fast-time state, its step size and the outer step size are all checkpointed).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from railwear import __version__
+from railwear.analysis.orders import dominant_order, peak_to_peak
+from railwear.evolution.components import GeometryUpdater, LocalCollector, SurfaceCollector
+from railwear.integrate.inner import InnerSettings
+from railwear.integrate.outer import OuterScheme, make_scheme
+from railwear.io.config import RunConfig
+from railwear.io.results import Checkpoint, ResultsStore, StoredRun
+from railwear.models.disk import DiskModel, DiskParameters
+from railwear.surfaces.periodic import make_surface, node_angles
+from railwear.surfaces.shapes import harmonic_radius, trough_radius
+from railwear.wear.collection import CollectionResult, CollectionSettings, DynamicState, WearCollector
+
+SLOW_TIME_EPS = 1e-12
+
+
+@dataclass
+class Evaluation:
+    """One rate evaluation: the surface it was made on and its collection."""
+
+    values: np.ndarray
+    result: CollectionResult
+
+    @property
+    def stop(self) -> bool:
+        return self.result.lift_off
+
+
+@dataclass
+class Simulation:
+    """Everything a run needs, built from a RunConfig (or assembled by hand)."""
+
+    initial_values: np.ndarray
+    collector: SurfaceCollector
+    updater: GeometryUpdater
+    scheme: OuterScheme
+    final_time: float
+    outer_step: float
+    angles: np.ndarray
+    attrs: dict = field(default_factory=dict)
+
+
+def initial_surface_values(config: RunConfig) -> np.ndarray:
+    s = config.surface
+    tau = node_angles(s.nodes)
+    if s.initial == "trough":
+        return trough_radius(tau, s.nominal_radius, s.trough_depth, s.trough_half_width, s.trough_centre)
+    if s.initial == "harmonic":
+        return harmonic_radius(tau, s.nominal_radius, s.harmonic_amplitude, s.harmonic_order)
+    return np.full(s.nodes, s.nominal_radius)
+
+
+def build_simulation(config: RunConfig) -> Simulation:
+    """Assemble the parts of a run from its validated config."""
+    values = initial_surface_values(config)
+    options = {"order": config.surface.order} if config.surface.representation == "trigonometric" else {}
+    surface = make_surface(config.surface.representation, values, **options)
+    parameters = DiskParameters(**config.model.model_dump(exclude={"name"}))
+    model = DiskModel(parameters, characteristic_radius=config.surface.nominal_radius)
+    inner = InnerSettings(
+        method=config.inner.method, rtol=config.inner.rtol, atol=config.inner.atol, step=config.inner.step
+    )
+    c = config.collection
+    collection = CollectionSettings(
+        warmup=c.warmup, interval=c.interval, min_window=c.min_window, max_window=c.max_window, tolerance=c.tolerance
+    )
+    state = DynamicState(model.initial_state(surface), 0.0, inner.step)
+    collector = LocalCollector(WearCollector(model, inner, collection), surface, state)
+    o = config.outer
+    scheme_options = (
+        {"tolerance": o.tolerance, "min_step": o.min_step, "max_step": o.max_step} if o.scheme == "adaptive" else {}
+    )
+    attrs = {
+        "title": "railwear two-scale wear run",
+        "railwear_version": __version__,
+        "config_toml": config.to_toml(),
+        "model": model.name,
+        "slow_time_unit": "1e6 s",
+    }
+    return Simulation(
+        initial_values=values,
+        collector=collector,
+        updater=GeometryUpdater(config.wear.coefficient),
+        scheme=make_scheme(o.scheme, **scheme_options),
+        final_time=o.final_time,
+        outer_step=o.step,
+        angles=node_angles(config.surface.nodes),
+        attrs=attrs,
+    )
+
+
+@dataclass
+class RunOutcome:
+    rows: list[dict]
+    life: float
+    finished: bool
+    wall_time: float
+
+    @property
+    def final_time(self) -> float:
+        return float(self.rows[-1]["slow_time"]) if self.rows else math.nan
+
+
+ProgressCallback = Callable[[int, float, int, float], None]
+
+
+class Driver:
+    """Runs a Simulation, writing every outer step to a ResultsStore (if given)."""
+
+    def __init__(self, simulation: Simulation, store: ResultsStore | None = None,
+                 progress: ProgressCallback | None = None):
+        self.sim = simulation
+        self.store = store
+        self.progress = progress
+        self.rows: list[dict] = []
+        self.journaled = 0  # rows already in the store's journal
+        self.first_running_means: np.ndarray | None = None
+        self.checkpoint = Checkpoint(
+            values=np.array(simulation.initial_values, dtype=np.float64),
+            slow_time=0.0,
+            outer_step=simulation.outer_step,
+            dynamic_y=simulation.collector.state.y,
+            dynamic_t=simulation.collector.state.t,
+            dynamic_step=simulation.collector.state.step,
+        )
+
+    @classmethod
+    def resume(cls, simulation: Simulation, store: ResultsStore,
+               progress: ProgressCallback | None = None) -> "Driver":
+        """A driver that continues the run stored in ``store``."""
+        stored = store.load()
+        driver = cls(simulation, store, progress)
+        driver.rows = stored.rows
+        driver.journaled = len(stored.rows)
+        driver.first_running_means = stored.first_running_means
+        driver.checkpoint = stored.checkpoint
+        simulation.collector.restore(
+            DynamicState(stored.checkpoint.dynamic_y, stored.checkpoint.dynamic_t, stored.checkpoint.dynamic_step)
+        )
+        return driver
+
+    def _rate(self, values: np.ndarray):
+        result = self.sim.collector.collect(values)
+        return self.sim.updater.wear_rate(result.mean_power_density), Evaluation(np.array(values), result)
+
+    def _row(self, slow_time: float, evaluation: Evaluation, rate: np.ndarray) -> dict:
+        r = evaluation.result
+        values = evaluation.values
+        order, amplitude, phase = dominant_order(values)
+        if self.first_running_means is None:
+            self.first_running_means = r.running_means
+        return {
+            "slow_time": slow_time,
+            "outer_step": math.nan,
+            "radius": values,
+            "radius_change": values - self.sim.initial_values,
+            "mean_power_density": r.mean_power_density,
+            "wear_rate": rate,
+            "mean_power": r.mean_power,
+            "speed": r.speed,
+            "min_normal_force": r.min_normal_force,
+            "max_normal_force": r.max_normal_force,
+            "window": r.window,
+            "revolutions": r.revolutions,
+            "converged": int(r.converged),
+            "lift_off": int(r.lift_off),
+            "final_change": r.final_change,
+            "collections": 1,
+            "fast_time": r.state.t,
+            "dominant_order": order,
+            "dominant_amplitude": amplitude,
+            "dominant_phase": phase,
+            "peak_to_peak": peak_to_peak(values),
+            "checks_window": r.checks_window,
+            "checks_change": r.checks_change,
+            "trace_time": r.trace[:, 0],
+            "trace_displacement": r.trace[:, 1],
+            "trace_velocity": r.trace[:, 2],
+        }
+
+    def _save(self, values, slow_time, outer_step, finished=False, life=math.nan):
+        state = self.sim.collector.state
+        self.checkpoint = Checkpoint(np.array(values), slow_time, outer_step, state.y, state.t, state.step,
+                                     finished, life)
+        if self.store is None:
+            return
+        if self.journaled == 0:
+            self.store.start(self.sim.attrs, self.sim.angles)
+        while self.journaled < len(self.rows):
+            index = self.journaled
+            first = self.first_running_means if index == 0 else None
+            self.store.append(index, self.rows[index], self.checkpoint, first)
+            self.journaled += 1
+        if finished or self.store.consolidation_due():
+            self.store.consolidate(StoredRun(self.rows, self.checkpoint, self.sim.attrs, self.first_running_means))
+
+    def run(self) -> RunOutcome:
+        started = time.perf_counter()
+        cp = self.checkpoint
+        values, slow_time, dT = cp.values, cp.slow_time, cp.outer_step
+        life = cp.life
+        finished = cp.finished
+        while not finished:
+            rate, evaluation = self._rate(values)
+            row = self._row(slow_time, evaluation, rate)
+            self.rows.append(row)
+            if self.progress:
+                self.progress(len(self.rows), slow_time, row["dominant_order"], self.sim.final_time)
+            if evaluation.stop:
+                life, finished = slow_time, True
+                self._save(values, slow_time, dT, finished, life)
+                break
+            if slow_time >= self.sim.final_time - SLOW_TIME_EPS:
+                finished = True
+                self._save(values, slow_time, dT, finished, life)
+                break
+            step_size = min(dT, self.sim.final_time - slow_time)
+            step = self.sim.scheme.step(self._rate, values, rate, step_size)
+            row["outer_step"] = step.step
+            row["collections"] = 1 + len(step.infos)
+            if step.stopped:
+                # Lift-off on a predicted surface: it is the last row, and its time is the life.
+                last = step.infos[-1]
+                slow_time = slow_time + step.step
+                self.rows.append(self._row(slow_time, last, self.sim.updater.wear_rate(last.result.mean_power_density)))
+                life, finished = slow_time, True
+                self._save(last.values, slow_time, dT, finished, life)
+                break
+            values = step.values
+            slow_time = slow_time + step.step
+            # A step clipped to land on final_time does not shrink the next proposal.
+            dT = step.next_step if step_size == dT else dT
+            self._save(values, slow_time, dT)
+        return RunOutcome(self.rows, life, finished, time.perf_counter() - started)
+
+
+def summary(outcome: RunOutcome, wall_time: float | None = None) -> dict:
+    """The run's key figures (written as summary.json)."""
+    first, last = outcome.rows[0], outcome.rows[-1]
+    return {
+        "speed_m_s": float(first["speed"]),
+        "mean_power_W": float(first["mean_power"]),
+        "dominant_order": int(last["dominant_order"]),
+        "peak_to_peak_m": float(last["peak_to_peak"]),
+        "life": None if math.isnan(outcome.life) else float(outcome.life),
+        "final_time": float(last["slow_time"]),
+        "outer_steps": len(outcome.rows) - 1,
+        "collections": int(sum(int(r["collections"]) for r in outcome.rows)),
+        "all_windows_converged": bool(all(int(r["converged"]) or int(r["lift_off"]) for r in outcome.rows)),
+        "min_normal_force_N": float(min(r["min_normal_force"] for r in outcome.rows)),
+        "wall_time_s": float(outcome.wall_time if wall_time is None else wall_time),
+    }

@@ -1,0 +1,136 @@
+"""Outer (slow-time) schemes: geometry updating, paper sec. 4.1 step 2 (eq. 21).
+
+A scheme advances the nodal surface values u by one slow-time step using a *rate
+function* ``rate(u) -> (du/dT, info)``: in railwear that is a wear collection followed by
+the wear law, but any speed law will do (the tests use ones with known solutions).
+
+Subclass contract (``OuterScheme``)
+-----------------------------------
+``step(rate, values, rate_at_values, dT) -> OuterStep``
+
+- ``values``: nodal values u(T) (not modified); ``rate_at_values``: du/dT at u(T), already
+  evaluated by the caller (the driver records it, so it is never computed twice);
+- evaluate ``rate`` only at *new* points and in order (each call may advance the carried
+  dynamic state of a collector, so the call sequence must be deterministic);
+- if an ``info`` returned by ``rate`` has a true attribute ``stop`` (e.g. lift-off in a
+  predictor), return at once with ``stopped=True``, the values where it happened and
+  the step that led there;
+- return the new values, the step taken, a proposal for the next step and the infos of
+  the rate evaluations made (for the record).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+RateFunction = Callable[[np.ndarray], tuple[np.ndarray, Any]]
+
+
+@dataclass
+class OuterStep:
+    values: np.ndarray
+    step: float
+    next_step: float
+    infos: list = field(default_factory=list)
+    stopped: bool = False
+    rejected: int = 0
+
+
+def _stops(info) -> bool:
+    return bool(getattr(info, "stop", False))
+
+
+class OuterScheme(ABC):
+    """Base class of slow-time schemes; see the module docstring for the contract."""
+
+    name: str
+    order: int
+
+    @abstractmethod
+    def step(self, rate: RateFunction, values: np.ndarray, rate_at_values: np.ndarray, dT: float) -> OuterStep:
+        """Advance ``values`` by (at most) ``dT``."""
+
+
+class ExplicitEuler(OuterScheme):
+    """u_{i+1} = u_i + dT f(u_i): one collection per step, first order."""
+
+    name = "euler"
+    order = 1
+
+    def step(self, rate, values, rate_at_values, dT):
+        return OuterStep(values + dT * rate_at_values, dT, dT)
+
+
+class Heun(OuterScheme):
+    """Predictor-corrector (explicit trapezoidal rule): two collections per step, second order."""
+
+    name = "heun"
+    order = 2
+
+    def step(self, rate, values, rate_at_values, dT):
+        predicted = values + dT * rate_at_values
+        rate_predicted, info = rate(predicted)
+        if _stops(info):
+            return OuterStep(predicted, dT, dT, [info], stopped=True)
+        corrected = values + 0.5 * dT * (rate_at_values + rate_predicted)
+        return OuterStep(corrected, dT, dT, [info])
+
+
+class AdaptiveHeun(OuterScheme):
+    """Heun with the step controlled by the change of the wear rate over the step.
+
+    The Euler-Heun difference dT/2 * max|f(u*) - f(u)| estimates the local error [units of
+    u]; the step is accepted when it is <= ``tolerance`` and the next step is scaled by
+    0.9 (tolerance/error)^(1/2), within [0.2, 2] and [min_step, max_step].
+    """
+
+    name = "adaptive"
+    order = 2
+
+    def __init__(self, tolerance: float = 2e-7, min_step: float = 1e-3, max_step: float = 0.5):
+        if not (tolerance > 0 and 0 < min_step <= max_step):
+            raise ValueError(
+                f"adaptive outer scheme: need tolerance > 0 and 0 < min_step <= max_step, "
+                f"got tolerance={tolerance}, min_step={min_step}, max_step={max_step}"
+            )
+        self.tolerance = tolerance
+        self.min_step = min_step
+        self.max_step = max_step
+
+    def step(self, rate, values, rate_at_values, dT):
+        dT = min(max(dT, self.min_step), self.max_step)
+        infos = []
+        rejected = 0
+        while True:
+            predicted = values + dT * rate_at_values
+            rate_predicted, info = rate(predicted)
+            infos.append(info)
+            if _stops(info):
+                if dT > self.min_step:
+                    # Lift-off ahead: approach it with smaller steps to resolve the life.
+                    dT = max(self.min_step, 0.5 * dT)
+                    rejected += 1
+                    continue
+                return OuterStep(predicted, dT, dT, infos, stopped=True, rejected=rejected)
+            error = 0.5 * dT * float(np.max(np.abs(rate_predicted - rate_at_values)))
+            factor = 2.0 if error == 0 else min(2.0, max(0.2, 0.9 * math.sqrt(self.tolerance / error)))
+            if error <= self.tolerance or dT <= self.min_step:
+                corrected = values + 0.5 * dT * (rate_at_values + rate_predicted)
+                next_step = min(self.max_step, max(self.min_step, dT * factor))
+                return OuterStep(corrected, dT, next_step, infos, rejected=rejected)
+            dT = max(self.min_step, dT * factor)
+            rejected += 1
+
+
+def make_scheme(name: str, **options) -> OuterScheme:
+    schemes = {"euler": ExplicitEuler, "heun": Heun, "adaptive": AdaptiveHeun}
+    try:
+        cls = schemes[name]
+    except KeyError:
+        raise ValueError(f"unknown outer scheme {name!r}; allowed: {', '.join(schemes)}") from None
+    return cls(**options) if cls is AdaptiveHeun else cls()

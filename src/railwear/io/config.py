@@ -1,0 +1,169 @@
+"""Run configuration: validated (pydantic) and read from TOML.
+
+A bad value raises :class:`ConfigError` whose message names the key, the value and what
+is allowed, before anything is written. The sections map one-to-one to the swappable
+parts of the driver: model, surface, inner integrator, collection, outer scheme, wear.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from railwear.models.disk import DiskParameters
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown or out of range."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ModelConfig(DiskParameters):
+    """[model]: the dynamical model and its parameters (SI)."""
+
+    name: Literal["disk"] = "disk"
+
+
+class SurfaceConfig(_Section):
+    """[surface]: the wear-evolving wheel surface and its initial shape."""
+
+    representation: Literal["bspline", "trigonometric"] = "bspline"
+    nodes: int = Field(1024, ge=16, le=1_048_576, description="angular grid size n")
+    order: int = Field(10, ge=0, description="trigonometric polynomial order N")
+    nominal_radius: float = Field(0.5, gt=0, description="R0 [m]")
+    initial: Literal["trough", "round", "harmonic"] = "trough"
+    trough_depth: float = Field(75e-6, ge=0, description="h [m]")
+    trough_half_width: float = Field(0.2, gt=0, le=math.pi, description="w [rad]")
+    trough_centre: float = Field(math.pi, description="trough centre angle [rad]")
+    harmonic_order: int = Field(8, ge=1, description="n of a harmonic initial shape")
+    harmonic_amplitude: float = Field(1e-6, ge=0, description="eps [m] of a harmonic initial shape")
+
+    @model_validator(mode="after")
+    def _order_fits_grid(self):
+        if self.representation == "trigonometric" and 2 * self.order + 1 > self.nodes:
+            raise ValueError(f"order {self.order} needs at least {2 * self.order + 1} nodes, got {self.nodes}")
+        return self
+
+
+class InnerConfig(_Section):
+    """[inner]: the fast-time integrator."""
+
+    method: Literal["dopri5", "rk4"] = "dopri5"
+    rtol: float = Field(1e-9, gt=0, lt=1, description="relative tolerance")
+    atol: float = Field(1e-9, gt=0, description="absolute tolerance, scaled per state component by the model")
+    step: float = Field(1e-4, gt=0, le=0.1, description="rk4 step / first trial step [s]")
+
+
+class CollectionConfig(_Section):
+    """[collection]: the wear-collection window (fast time, seconds)."""
+
+    warmup: float = Field(1.0, ge=0)
+    interval: float = Field(1.0, gt=0)
+    min_window: float = Field(4.0, gt=0)
+    max_window: float = Field(40.0, gt=0)
+    tolerance: float = Field(0.01, gt=0)
+
+    @model_validator(mode="after")
+    def _window_order(self):
+        if self.max_window < self.min_window:
+            raise ValueError(f"max_window ({self.max_window}) must be >= min_window ({self.min_window})")
+        return self
+
+
+class OuterConfig(_Section):
+    """[outer]: the slow-time scheme (slow time in units of 10^6 s)."""
+
+    scheme: Literal["euler", "heun", "adaptive"] = "heun"
+    step: float = Field(0.05, gt=0, description="outer step dT (first step for adaptive)")
+    final_time: float = Field(4.0, gt=0, description="stop at this slow time unless lift-off comes first")
+    tolerance: float = Field(2e-7, gt=0, description="adaptive: local error per step [m]")
+    min_step: float = Field(1e-3, gt=0)
+    max_step: float = Field(0.5, gt=0)
+
+
+class WearConfig(_Section):
+    """[wear]: the wear law dr/dT = -beta P_bar (eq. 15-16)."""
+
+    law: Literal["frictional_power"] = "frictional_power"
+    coefficient: float = Field(5e-6, gt=0, description="beta [m / (W x 10^6 s)]")
+
+
+class RunConfig(_Section):
+    """A whole run: one section per swappable component."""
+
+    model: ModelConfig = ModelConfig()
+    surface: SurfaceConfig = SurfaceConfig()
+    inner: InnerConfig = InnerConfig()
+    collection: CollectionConfig = CollectionConfig()
+    outer: OuterConfig = OuterConfig()
+    wear: WearConfig = WearConfig()
+
+    def to_toml(self) -> str:
+        """The config as TOML text (stored with every result)."""
+        lines = []
+        for section, values in self.model_dump().items():
+            lines.append(f"[{section}]")
+            for key, value in values.items():
+                lines.append(f"{key} = {_toml_value(value)}")
+            lines.append("")
+        return "\n".join(lines)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _describe(error: dict, source: str) -> str:
+    key = ".".join(str(part) for part in error["loc"]) or "(top level)"
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        return f"{source}: unknown key '{key}' (value {error['input']!r}); check the spelling against the documented keys"
+    if kind == "missing":
+        return f"{source}: missing key '{key}'"
+    return f"{source}: key '{key}' has value {error['input']!r}, which is not allowed: {error['msg']}"
+
+
+def build_config(data: dict, source: str = "config") -> RunConfig:
+    """Validate a nested dict into a RunConfig; raise ConfigError naming key and value."""
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as exc:
+        messages = [_describe(error, source) for error in exc.errors()]
+        raise ConfigError("\n".join(messages)) from None
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read and validate a TOML config file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return build_config(data, source=str(path))
+
+
+def benchmark_config(moment: float | None = None, final_time: float | None = None) -> RunConfig:
+    """The disk benchmark with the spec's defaults, optionally another moment or final time."""
+    data: dict = {}
+    if moment is not None:
+        data["model"] = {"moment": moment}
+    if final_time is not None:
+        data["outer"] = {"final_time": final_time}
+    return build_config(data, source="benchmark options")

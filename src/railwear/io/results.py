@@ -1,0 +1,237 @@
+"""The results store: one xarray Dataset per run (netCDF), backed by a journal with one
+file per outer step (written to a temporary name, then renamed atomically), so a killed
+run keeps every finished step and the checkpoint to continue from.
+
+Layout: per-step variables on dimension ``step`` (with ``angle`` for surface fields,
+``check`` for the collection monitor, ``sample`` for the phase-portrait trace), and the
+checkpoint (``next_*``, ``dynamic_*``) without ``step``. Units are in each variable's
+attrs; the run's config (TOML) and versions are in the Dataset attrs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+RESULTS_FILE = "results.nc"
+SUMMARY_FILE = "summary.json"
+
+# name: (dims after "step", units, description)
+STEP_VARIABLES = {
+    "slow_time": ((), "1e6 s", "slow time T of the surface in this row"),
+    "outer_step": ((), "1e6 s", "slow-time step taken from this row (NaN for the last row)"),
+    "radius": (("angle",), "m", "nodal radius r(tau, T)"),
+    "radius_change": (("angle",), "m", "r(tau, T) - r(tau, 0)"),
+    "mean_power_density": (("angle",), "W", "P_bar(tau): collected mean frictional power density (2 pi E / T_sim)"),
+    "wear_rate": (("angle",), "m / 1e6 s", "dr/dT = -beta P_bar (eq. 15)"),
+    "mean_power": ((), "W", "mean frictional power over the window"),
+    "speed": ((), "m/s", "forward speed at the end of the window"),
+    "min_normal_force": ((), "N", "minimum normal force over warm-up and window"),
+    "max_normal_force": ((), "N", "maximum normal force over warm-up and window"),
+    "window": ((), "s", "collection window T_sim (fast time)"),
+    "revolutions": ((), "1", "whole wheel revolutions in the window"),
+    "converged": ((), "1", "1 if the running mean met the tolerance"),
+    "lift_off": ((), "1", "1 if F_N <= 0 occurred in this collection"),
+    "final_change": ((), "1", "last relative change of the running mean"),
+    "collections": ((), "1", "collections made for the step from this row (predictors, rejections)"),
+    "fast_time": ((), "s", "fast time at the end of this row's collection"),
+    "dominant_order": ((), "1", "largest harmonic k >= 1 of r - mean(r)"),
+    "dominant_amplitude": ((), "m", "amplitude of the dominant harmonic"),
+    "dominant_phase": ((), "rad", "phase phi of the dominant harmonic, r ~ cos(k tau - phi)"),
+    "peak_to_peak": ((), "m", "max - min of r(tau, T)"),
+    "checks_window": (("check",), "s", "collection monitor: window length at each check"),
+    "checks_change": (("check",), "1", "collection monitor: relative change at each check"),
+    "trace_time": (("sample",), "s", "phase portrait of the window's last chunk: fast time"),
+    "trace_displacement": (("sample",), "model units", "phase portrait: displacement (disk: q2 [m])"),
+    "trace_velocity": (("sample",), "model units", "phase portrait: velocity (disk: dq2/dt [m/s])"),
+}
+
+
+@dataclass
+class Checkpoint:
+    """Everything needed to continue a run after its last finished row."""
+
+    values: np.ndarray
+    slow_time: float
+    outer_step: float
+    dynamic_y: np.ndarray
+    dynamic_t: float
+    dynamic_step: float
+    finished: bool = False
+    life: float = math.nan
+
+
+@dataclass
+class StoredRun:
+    rows: list[dict]
+    checkpoint: Checkpoint
+    attrs: dict
+    first_running_means: np.ndarray | None = field(default=None)
+
+
+def _stack(rows: list[dict], name: str, width: int | None) -> np.ndarray:
+    """Rows' values of ``name`` as one array; ragged 1-D entries NaN-padded to ``width``."""
+    if width is None:
+        return np.fromiter((float(r[name]) for r in rows), dtype=np.float64, count=len(rows))
+    out = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        value = np.asarray(r[name], dtype=np.float64).ravel()[:width]
+        out[i, : value.size] = value
+    return out
+
+
+def build_dataset(run: StoredRun, angles: np.ndarray) -> xr.Dataset:
+    """Assemble the Dataset from rows (dicts of arrays/floats) and the checkpoint."""
+    rows = run.rows
+    widths = {
+        "angle": angles.size,
+        "check": max([1] + [np.size(r["checks_window"]) for r in rows]),
+        "sample": max([1] + [np.size(r["trace_time"]) for r in rows]),
+    }
+    data_vars = {}
+    for name, (dims, units, description) in STEP_VARIABLES.items():
+        stacked = _stack(rows, name, widths[dims[0]] if dims else None)
+        data_vars[name] = (("step",) + dims, stacked, {"units": units, "description": description})
+    cp = run.checkpoint
+    data_vars["next_radius"] = (("angle",), cp.values, {"units": "m", "description": "checkpoint: surface to continue from"})
+    data_vars["dynamic_state"] = (("state",), cp.dynamic_y, {"description": "checkpoint: model state to continue from"})
+    if run.first_running_means is not None and run.first_running_means.size:
+        data_vars["first_running_means"] = (
+            ("first_check", "angle"),
+            run.first_running_means,
+            {"units": "W", "description": "running means of P_bar at each monitor check of the first collection"},
+        )
+    attrs = dict(run.attrs)
+    attrs.update(
+        next_slow_time=cp.slow_time,
+        next_outer_step=cp.outer_step,
+        dynamic_time=cp.dynamic_t,
+        dynamic_step=cp.dynamic_step,
+        finished=int(cp.finished),
+        life=cp.life,
+    )
+    return xr.Dataset(
+        data_vars,
+        coords={"angle": ("angle", angles, {"units": "rad", "description": "surface angle tau of the nodes"})},
+        attrs=attrs,
+    )
+
+
+class ResultsStore:
+    """A run directory: ``journal/`` (one file per outer step, the source of truth),
+    ``results.nc`` (the consolidated Dataset), ``run.json`` (attrs), ``summary.json``.
+
+    Every outer step appends one journal file (row + checkpoint), written to a temporary
+    name and renamed, so a killed run keeps every finished step at the cost of about a
+    millisecond per step. ``results.nc`` is rebuilt from the journal when the run ends,
+    at most every ``consolidate_every`` seconds while it runs, and whenever it is opened
+    while older than the journal.
+    """
+
+    def __init__(self, directory: str | Path, consolidate_every: float = 10.0):
+        self.directory = Path(directory)
+        self.path = self.directory / RESULTS_FILE
+        self.journal = self.directory / "journal"
+        self.run_file = self.directory / "run.json"
+        self.consolidate_every = consolidate_every
+        self._last_consolidated = time.monotonic()
+
+    def exists(self) -> bool:
+        return self.run_file.exists() and any(self.journal.glob("step_*.npz"))
+
+    def start(self, attrs: dict, angles: np.ndarray) -> None:
+        """Begin a new run here (refuses to overwrite an existing one)."""
+        if self.exists():
+            raise FileExistsError(
+                f"{self.directory} already holds a run; continue it with --resume {self.directory} "
+                f"or choose another --out"
+            )
+        self.journal.mkdir(parents=True, exist_ok=True)
+        for stale in self.journal.glob("step_*"):
+            stale.unlink()
+        _atomic_write_text(self.run_file, json.dumps({"attrs": attrs, "nodes": int(angles.size)}, indent=1))
+
+    def append(self, index: int, row: dict, checkpoint: Checkpoint, first_running_means=None) -> None:
+        """Write row ``index`` and the checkpoint after it (atomically)."""
+        payload = {f"row_{k}": np.asarray(v) for k, v in row.items()}
+        for name in ("values", "dynamic_y"):
+            payload[f"cp_{name}"] = np.asarray(getattr(checkpoint, name))
+        for name in ("slow_time", "outer_step", "dynamic_t", "dynamic_step", "finished", "life"):
+            payload[f"cp_{name}"] = np.asarray(float(getattr(checkpoint, name)))
+        if first_running_means is not None:
+            payload["first_running_means"] = np.asarray(first_running_means)
+        target = self.journal / f"step_{index:06d}.npz"
+        temporary = self.journal / f"step_{index:06d}.tmp.npz"
+        # No fsync: the rename is atomic for a killed process; an OS crash may lose the last steps.
+        with open(temporary, "wb") as handle:
+            np.savez(handle, **payload)
+        os.replace(temporary, target)
+
+    def consolidation_due(self) -> bool:
+        return time.monotonic() - self._last_consolidated > self.consolidate_every
+
+    def load(self) -> StoredRun:
+        """Rows, last checkpoint and attrs from the journal."""
+        if not self.exists():
+            raise FileNotFoundError(f"{self.directory}: no run journal to read")
+        meta = json.loads(self.run_file.read_text())
+        files = sorted(self.journal.glob("step_[0-9][0-9][0-9][0-9][0-9][0-9].npz"))
+        rows, first, checkpoint = [], None, None
+        for expected, path in enumerate(files):
+            if path.name != f"step_{expected:06d}.npz":
+                raise ValueError(f"{self.journal}: step file {expected} missing before {path.name}")
+            with np.load(path) as data:
+                rows.append({k[4:]: _unwrap(data[k]) for k in data.files if k.startswith("row_")})
+                if "first_running_means" in data.files:
+                    first = data["first_running_means"].copy()
+                checkpoint = Checkpoint(
+                    values=data["cp_values"].copy(),
+                    slow_time=float(data["cp_slow_time"]),
+                    outer_step=float(data["cp_outer_step"]),
+                    dynamic_y=data["cp_dynamic_y"].copy(),
+                    dynamic_t=float(data["cp_dynamic_t"]),
+                    dynamic_step=float(data["cp_dynamic_step"]),
+                    finished=bool(data["cp_finished"]),
+                    life=float(data["cp_life"]),
+                )
+        return StoredRun(rows, checkpoint, meta["attrs"], first)
+
+    def consolidate(self, run: StoredRun | None = None) -> Path:
+        """Rebuild results.nc from ``run`` (the caller's rows in memory) or from the journal."""
+        run = self.load() if run is None else run
+        nodes = run.rows[0]["radius"].size
+        dataset = build_dataset(run, 2.0 * math.pi * np.arange(nodes) / nodes)
+        temporary = self.path.with_suffix(".nc.tmp")
+        dataset.to_netcdf(temporary, engine="scipy", format="NETCDF3_64BIT")
+        os.replace(temporary, self.path)
+        self._last_consolidated = time.monotonic()
+        return self.path
+
+    def open(self) -> xr.Dataset:
+        """The run's Dataset (consolidated first if results.nc is missing or stale)."""
+        newest = max((p.stat().st_mtime_ns for p in self.journal.glob("step_*.npz")), default=0)
+        if not self.path.exists() or self.path.stat().st_mtime_ns < newest:
+            self.consolidate()
+        with xr.open_dataset(self.path, engine="scipy") as dataset:
+            return dataset.load()
+
+    def write_summary(self, summary: dict) -> None:
+        _atomic_write_text(self.directory / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+
+
+def _unwrap(array: np.ndarray):
+    return array.item() if array.ndim == 0 else array.copy()
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)

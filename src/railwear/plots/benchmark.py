@@ -1,0 +1,169 @@
+"""Figures of a two-scale wear run, read from its results store only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from railwear.analysis.orders import harmonic_amplitudes, migration_rate  # noqa: E402
+from railwear.io.results import ResultsStore  # noqa: E402
+
+
+def _nearest_rows(slow_time: np.ndarray, times) -> list[int]:
+    rows = []
+    for t in times:
+        i = int(np.argmin(np.abs(slow_time - t)))
+        if i not in rows:
+            rows.append(i)
+    return rows
+
+
+def radius_change_map(ds, path: Path) -> Path:
+    """Radius change [um] vs angle and slow time (paper Fig. 13)."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    change = ds["radius_change"].values * 1e6
+    limit = np.nanmax(np.abs(change))
+    mesh = ax.pcolormesh(
+        np.degrees(ds["angle"].values), ds["slow_time"].values, change,
+        shading="nearest", cmap="RdBu_r", vmin=-limit, vmax=limit,
+    )
+    fig.colorbar(mesh, ax=ax, label="radius change r(tau, T) - r(tau, 0) [um]")
+    ax.set_xlabel("surface angle tau [deg]")
+    ax.set_ylabel("slow time T [1e6 s]")
+    ax.set_title(_title(ds, "radius change"))
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def power_density_profiles(ds, path: Path, times=None) -> Path:
+    """P_bar(tau) at chosen slow times (paper Fig. 10a)."""
+    slow_time = ds["slow_time"].values
+    valid = np.flatnonzero(np.isfinite(ds["mean_power"].values))
+    if times is None:
+        times = np.linspace(slow_time[valid[0]], slow_time[valid[-1]], 4)
+    rows = [i for i in _nearest_rows(slow_time, times) if i in valid]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i in rows:
+        ax.plot(np.degrees(ds["angle"].values), ds["mean_power_density"].values[i], lw=1.2, label=f"T = {slow_time[i]:.3g}")
+    ax.set_xlabel("surface angle tau [deg]")
+    ax.set_ylabel("mean power density P_bar [W]")
+    ax.set_title(_title(ds, "wear intensity"))
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def phase_portrait(ds, path: Path) -> Path:
+    """Vertical phase portrait q2 vs dq2/dt of the first and last windows (paper Fig. 9)."""
+    counts = np.sum(np.isfinite(ds["trace_time"].values), axis=1)
+    with_trace = np.flatnonzero(counts > 0)
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    if with_trace.size:
+        for i, style in ((with_trace[0], "-"), (with_trace[-1], "-")):
+            q2 = ds["trace_displacement"].values[i]
+            dq2 = ds["trace_velocity"].values[i]
+            keep = np.isfinite(q2)
+            ax.plot(q2[keep] * 1e3, dq2[keep], style, lw=0.6, label=f"T = {ds['slow_time'].values[i]:.3g}")
+            if with_trace[0] == with_trace[-1]:
+                break
+    ax.set_xlabel("centre height q2 [mm]")
+    ax.set_ylabel("vertical velocity dq2/dt [m/s]")
+    ax.set_title(_title(ds, "vertical phase portrait (last chunk of a window)"))
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def collection_convergence(ds, path: Path) -> Path:
+    """Running means of P_bar during the first collection and the monitored change (Fig. 12 style)."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    if "first_running_means" in ds:
+        means = ds["first_running_means"].values
+        windows = ds["checks_window"].values[0]
+        windows = windows[np.isfinite(windows)]
+        picks = sorted({0, len(means) // 2, len(means) - 1})
+        for j in picks:
+            left.plot(np.degrees(ds["angle"].values), means[j], lw=1.0, label=f"window {windows[j]:.2f} s")
+        left.legend()
+    left.set_xlabel("surface angle tau [deg]")
+    left.set_ylabel("running mean of P_bar [W]")
+    left.set_title("first collection: early, medium, final")
+    left.grid(alpha=0.3)
+    for i in _nearest_rows(ds["slow_time"].values, [ds["slow_time"].values[0], ds["slow_time"].values[-1]]):
+        w = ds["checks_window"].values[i]
+        c = ds["checks_change"].values[i]
+        keep = np.isfinite(w) & np.isfinite(c)
+        if keep.any():
+            right.semilogy(w[keep], c[keep], "o-", ms=3, label=f"T = {ds['slow_time'].values[i]:.3g}")
+    right.set_xlabel("collection window T_sim [s]")
+    right.set_ylabel("relative change of the running mean")
+    right.set_title("monitor (stops below the tolerance after min_window)")
+    right.grid(alpha=0.3, which="both")
+    right.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def order_evolution(ds, path: Path) -> Path:
+    """Amplitudes of the leading orders and the dominant order's phase vs slow time."""
+    amplitudes, phases = harmonic_amplitudes(ds["radius"].values)
+    slow_time = ds["slow_time"].values
+    last = amplitudes[-1, 1:]
+    leading = 1 + np.argsort(last)[::-1][:4]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for k in sorted(leading):
+        left.semilogy(slow_time, amplitudes[:, k] * 1e6, label=f"order {k}")
+    left.set_xlabel("slow time T [1e6 s]")
+    left.set_ylabel("harmonic amplitude [um]")
+    left.legend()
+    left.grid(alpha=0.3, which="both")
+    k = int(leading[0])
+    right.plot(slow_time, np.unwrap(phases[:, k]) / k, "o-", ms=2)
+    rate = migration_rate(slow_time, phases[:, k], k)
+    direction = "against" if rate < 0 else "with"
+    right.set_title(f"order {k} crest: {np.degrees(rate):.3g} deg per unit T ({direction} rolling)")
+    right.set_xlabel("slow time T [1e6 s]")
+    right.set_ylabel("crest position phi/k [rad]")
+    right.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _title(ds, what: str) -> str:
+    moment = ""
+    for line in str(ds.attrs.get("config_toml", "")).splitlines():
+        if line.startswith("moment"):
+            moment = f", M = {line.split('=')[1].strip()} N m"
+    return f"{what}{moment}"
+
+
+def plot_run(directory, times=None) -> list[Path]:
+    """Write all figures of the run in ``directory`` to ``directory/figures``."""
+    directory = Path(directory)
+    ds = ResultsStore(directory).open()
+    out = directory / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    return [
+        radius_change_map(ds, out / "radius_change_map.png"),
+        power_density_profiles(ds, out / "mean_power_density.png", times),
+        phase_portrait(ds, out / "phase_portrait.png"),
+        collection_convergence(ds, out / "collection_convergence.png"),
+        order_evolution(ds, out / "order_evolution.png"),
+    ]

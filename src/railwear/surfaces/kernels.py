@@ -1,0 +1,90 @@
+"""Compiled evaluation of periodic radius functions r(tau) inside numba kernels.
+
+A surface reaches a kernel as two plain arguments: an integer ``kind`` and a float64
+``coefficients`` array. Keeping the representation this flat lets every model kernel
+evaluate any surface kind without numba's first-class-function machinery (which would
+defeat on-disk caching).
+
+Kinds
+-----
+``PERIODIC_BSPLINE`` (0)
+    Uniform periodic cubic B-spline on ``n`` nodes ``tau_i = 2 pi i / n``;
+    ``coefficients`` holds the ``n`` B-spline coefficients (not the nodal values).
+``TRIGONOMETRIC`` (1)
+    ``r(tau) = a_0 + sum_{k=1..N} a_k cos(k tau) + b_k sin(k tau)``;
+    ``coefficients = [a_0, a_1, b_1, ..., a_N, b_N]`` (length ``2N + 1``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+PERIODIC_BSPLINE = 0
+TRIGONOMETRIC = 1
+
+TWO_PI = 2.0 * math.pi
+INV_TWO_PI = 1.0 / TWO_PI
+
+
+@njit(cache=True, inline="always")
+def bspline_radius(coefficients, tau):
+    """Periodic cubic B-spline value at angle tau [rad] (any real tau)."""
+    n = coefficients.shape[0]
+    # Work in grid units and wrap the integer cell: cheaper than a float modulo.
+    position = tau * (n * INV_TWO_PI)
+    floor_position = math.floor(position)
+    x = position - floor_position
+    cell = int(floor_position) % n
+    one_minus = 1.0 - x
+    x2 = x * x
+    x3 = x2 * x
+    # Uniform cubic B-spline weights of the four nodes cell-1 .. cell+2.
+    w0 = one_minus * one_minus * one_minus * (1.0 / 6.0)
+    w1 = 0.5 * x3 - x2 + 2.0 / 3.0
+    w2 = -0.5 * x3 + 0.5 * x2 + 0.5 * x + 1.0 / 6.0
+    w3 = x3 * (1.0 / 6.0)
+    before = cell - 1 if cell > 0 else n - 1
+    after = cell + 1 if cell + 1 < n else cell + 1 - n
+    after2 = cell + 2 if cell + 2 < n else cell + 2 - n
+    return (
+        w0 * coefficients[before]
+        + w1 * coefficients[cell]
+        + w2 * coefficients[after]
+        + w3 * coefficients[after2]
+    )
+
+
+@njit(cache=True, inline="always")
+def trigonometric_radius(coefficients, tau):
+    """Trigonometric polynomial value at angle tau [rad]."""
+    order = (coefficients.shape[0] - 1) // 2
+    value = coefficients[0]
+    c1 = math.cos(tau)
+    s1 = math.sin(tau)
+    ck = 1.0
+    sk = 0.0
+    for k in range(1, order + 1):
+        # Angle-addition recurrence: one cos/sin pair for all orders.
+        ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        value += coefficients[2 * k - 1] * ck + coefficients[2 * k] * sk
+    return value
+
+
+@njit(cache=True, inline="always")
+def surface_radius(kind, coefficients, tau):
+    """Radius r(tau) [m] of a surface given as (kind, coefficients)."""
+    if kind == PERIODIC_BSPLINE:
+        return bspline_radius(coefficients, tau)
+    return trigonometric_radius(coefficients, tau)
+
+
+@njit(cache=True)
+def surface_radius_many(kind, coefficients, taus):
+    """Vectorised :func:`surface_radius` (for Python-side evaluation and tests)."""
+    out = np.empty(taus.shape[0])
+    for i in range(taus.shape[0]):
+        out[i] = surface_radius(kind, coefficients, taus[i])
+    return out

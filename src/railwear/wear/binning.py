@@ -1,0 +1,118 @@
+"""Mapping the energy dissipated in one integrator step onto the surface grid (eq. 22-23).
+
+Within a step of length h the contact angle tau(t) and the dissipated energy W(t) are
+represented by cubic Hermite interpolants built from their end values and rates (the
+step's dense output). Each bin boundary the contact crosses is located on tau(t), and the
+energy between consecutive crossings goes to the bin the contact was in. Bins are centred
+on the surface nodes: bin i covers [tau_i - d/2, tau_i + d/2), d = 2 pi / n.
+
+These are numba kernels because they run once per accepted inner step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, inline="always")
+def hermite(theta, p0, m0, p1, m1):
+    """Cubic Hermite interpolant on theta in [0, 1]; m0, m1 are slopes times the step."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    return (2 * t3 - 3 * t2 + 1) * p0 + (t3 - 2 * t2 + theta) * m0 + (-2 * t3 + 3 * t2) * p1 + (t3 - t2) * m1
+
+
+@njit(cache=True, inline="always")
+def hermite_slope(theta, p0, m0, p1, m1):
+    t2 = theta * theta
+    return (6 * t2 - 6 * theta) * p0 + (3 * t2 - 4 * theta + 1) * m0 + (-6 * t2 + 6 * theta) * p1 + (3 * t2 - 2 * theta) * m1
+
+
+@njit(cache=True)
+def crossing_fraction(target, p0, m0, p1, m1):
+    """theta in [0, 1] where the Hermite interpolant reaches ``target`` (monotone case)."""
+    span = p1 - p0
+    theta = (target - p0) / span if span != 0.0 else 0.5
+    for _ in range(8):
+        value = hermite(theta, p0, m0, p1, m1) - target
+        slope = hermite_slope(theta, p0, m0, p1, m1)
+        if slope <= 0.0:
+            break
+        step = value / slope
+        theta -= step
+        if theta < 0.0:
+            theta = 0.0
+        elif theta > 1.0:
+            theta = 1.0
+        if abs(step) < 1e-15:
+            break
+    return theta
+
+
+@njit(cache=True)
+def bin_index(angle, n_bins):
+    """Index of the node-centred bin holding surface angle ``angle`` [rad]."""
+    spacing = TWO_PI / n_bins
+    index = int(math.floor(angle / spacing + 0.5)) % n_bins
+    return index
+
+
+@njit(cache=True)
+def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energy, power0, power1, h):
+    """Add the energy of one step [J] to the bins it passed (eq. 22-23).
+
+    angle0/1 [rad] and angle_rate0/1 [rad/s] at the step's ends, energy [J] dissipated
+    in the step, power0/1 [W] at its ends, h [s] the step length.
+    """
+    n_bins = energy_bins.shape[0]
+    spacing = TWO_PI / n_bins
+    first = bin_index(angle0, n_bins)
+    last = bin_index(angle1, n_bins)
+    lower = math.floor(angle0 / spacing + 0.5)
+    upper = math.floor(angle1 / spacing + 0.5)
+    crossings = int(upper - lower)
+    if crossings == 0:
+        energy_bins[first] += energy
+        return
+    if crossings < 0 or angle_rate0 <= 0.0 or angle_rate1 <= 0.0:
+        # Contact moving backwards: no monotone map; spread by angle, linearly.
+        energy_bins[last] += energy
+        return
+    m0a = angle_rate0 * h
+    m1a = angle_rate1 * h
+    m0w = power0 * h
+    m1w = power1 * h
+    theta_prev = 0.0
+    energy_prev = 0.0
+    index = first
+    for k in range(1, crossings + 1):
+        boundary = (lower + k - 0.5) * spacing
+        theta = crossing_fraction(boundary, angle0, m0a, angle1, m1a)
+        if theta < theta_prev:
+            theta = theta_prev
+        energy_here = hermite(theta, 0.0, m0w, energy, m1w)
+        energy_bins[index] += energy_here - energy_prev
+        energy_prev = energy_here
+        theta_prev = theta
+        index += 1
+        if index == n_bins:
+            index = 0
+    energy_bins[index] += energy - energy_prev
+
+
+def bin_step_energy_reference(n_bins, angle_of, power_of, t0, t1, samples=200_000):
+    """Slow reference: quadrature of P(t) over fine sub-intervals, binned by angle.
+
+    angle_of, power_of: callables of time [s]; returns energy per bin [J].
+    """
+    times = np.linspace(t0, t1, samples + 1)
+    mid = 0.5 * (times[1:] + times[:-1])
+    dt = np.diff(times)
+    spacing = TWO_PI / n_bins
+    indices = np.floor(np.asarray(angle_of(mid)) / spacing + 0.5).astype(np.int64) % n_bins
+    return np.bincount(indices, weights=np.asarray(power_of(mid)) * dt, minlength=n_bins)

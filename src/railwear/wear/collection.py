@@ -1,0 +1,227 @@
+"""Wear collection (paper sec. 4.1, step 1, eq. 20 and 22-23).
+
+The wear collector integrates the dynamical model with the surface frozen and maps the
+dissipated energy onto the surface grid: E_i [J] per node-centred bin, and the mean power
+density P_bar_i = 2 pi E_i / (d T_sim) [W] with d = 2 pi / n the bin width, so a uniform
+dissipation P gives P_bar = P (spec, 'Wear').
+
+The window T_sim is chosen by monitoring: after a warm-up that is discarded, the model
+runs in chunks of whole revolutions of the contact angle (so every surface point is passed
+equally often); after each chunk the running mean is compared with the previous one, and
+the window ends when the change, relative to the pattern's range, is below the tolerance
+(not before ``min_window``, at the latest at ``max_window``).
+
+This is the component boundary of the outer loop: surface in, P_bar out. It may run in
+another process or machine; its inputs and outputs are plain arrays and small records.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from railwear.integrate import inner_kernel
+from railwear.integrate.inner import InnerIntegrationError, InnerSettings, advance
+from railwear.models.base import AUX_CONTACT_ANGLE, AUX_CONTACT_ANGLE_RATE, N_AUX
+from railwear.models.kernels import evaluate
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class CollectionSettings:
+    """Collection window settings (all times are fast time [s]).
+
+    warmup: discarded before the window; interval: monitoring interval (rounded to whole
+    revolutions, at least one); min_window, max_window: bounds of the window; tolerance:
+    the running mean has converged when max|P_bar_k - P_bar_{k-1}| <= tolerance *
+    (range(P_bar_k) + range_floor * mean(P_bar_k)); trace_capacity: points of the phase
+    portrait kept from the last chunk.
+    """
+
+    warmup: float = 1.0
+    interval: float = 1.0
+    min_window: float = 4.0
+    max_window: float = 40.0
+    tolerance: float = 0.01
+    range_floor: float = 1e-3
+    trace_capacity: int = 1200
+
+    def __post_init__(self):
+        for name in ("interval", "min_window", "max_window", "tolerance", "range_floor"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"collection.{name} must be a positive number, got {value!r}")
+        if not (math.isfinite(self.warmup) and self.warmup >= 0):
+            raise ValueError(f"collection.warmup must be >= 0 s, got {self.warmup!r}")
+        if self.max_window < self.min_window:
+            raise ValueError(
+                f"collection.max_window ({self.max_window} s) must be >= min_window ({self.min_window} s)"
+            )
+
+
+@dataclass
+class DynamicState:
+    """The fast-time state carried from one collection to the next."""
+
+    y: np.ndarray
+    t: float = 0.0
+    step: float = 1e-4
+
+    def copy(self) -> "DynamicState":
+        return DynamicState(np.array(self.y, dtype=np.float64), float(self.t), float(self.step))
+
+
+@dataclass
+class CollectionResult:
+    """Output of one wear collection on a frozen surface.
+
+    mean_power_density: P_bar per node [W]; window: T_sim [s]; revolutions: whole
+    revolutions in the window; converged: the monitor's criterion was met; lift_off:
+    F_N <= 0 occurred (the collection stops there); mean_power [W]; min/max_normal_force
+    [N] over warm-up and window; speed: forward speed at the end [m/s]; final_change: last monitored relative change;
+    checks_window/checks_change: the monitor's history; running_means (checks x n) [W];
+    trace (k x 3): (t, displacement, velocity) of the last chunk; state: to continue from.
+    """
+
+    mean_power_density: np.ndarray
+    window: float
+    revolutions: int
+    converged: bool
+    lift_off: bool
+    mean_power: float
+    min_normal_force: float
+    max_normal_force: float
+    final_change: float
+    speed: float
+    checks_window: np.ndarray
+    checks_change: np.ndarray
+    running_means: np.ndarray = field(repr=False)
+    trace: np.ndarray = field(repr=False)
+    state: DynamicState = field(repr=False)
+    message: str = ""
+
+
+class WearCollector:
+    """Collects P_bar for a surface with a given model and inner integrator (surface in, P_bar out)."""
+
+    def __init__(self, model, inner: InnerSettings, settings: CollectionSettings):
+        self.model = model
+        self.inner = inner
+        self.settings = settings
+        self._params = model.parameter_array()
+
+    def _contact(self, surface, y, t):
+        dydt = np.empty_like(y)
+        aux = np.empty(N_AUX)
+        evaluate(self.model.model_id, t, y, self._params, surface.kind, surface.coefficients, dydt, aux)
+        return aux[AUX_CONTACT_ANGLE], aux[AUX_CONTACT_ANGLE_RATE]
+
+    def _advance(self, surface, y, t, step, **kwargs):
+        result = advance(self.model, surface, y, t, self.inner, step=step, params=self._params, **kwargs)
+        if result.status not in (inner_kernel.REACHED_TARGET, inner_kernel.REACHED_TIME, inner_kernel.LIFT_OFF):
+            raise InnerIntegrationError(f"wear collection at t = {t:.6g} s: {result.message}")
+        return result
+
+    def collect(self, surface, state: DynamicState) -> CollectionResult:
+        s = self.settings
+        n = surface.n_nodes
+        y = self.model.rebase_state(state.y)
+        t, step = float(state.t), float(state.step)
+        diagnostics = inner_kernel.new_diagnostics()
+        lift_off = False
+        if s.warmup > 0:
+            chunk = self._advance(surface, y, t, step, t_stop=t + s.warmup, diagnostics=diagnostics)
+            t, step = chunk.t, chunk.next_step
+            lift_off = chunk.status == inner_kernel.LIFT_OFF
+        energy = np.zeros(n)
+        window_start = t
+        revolutions = 0
+        previous = None
+        change = math.inf
+        converged = False
+        checks_window, checks_change, running_means = [], [], []
+        trace = np.zeros((s.trace_capacity, 3))
+        trace_count = 0
+        energy_diagnostics = inner_kernel.new_diagnostics()
+        while not lift_off:
+            y = self.model.rebase_state(y)
+            angle, rate = self._contact(surface, y, t)
+            if not rate > 0:
+                raise InnerIntegrationError(
+                    f"wear collection at t = {t:.6g} s: the contact angle does not advance "
+                    f"(rate {rate:.3g} rad/s); the model is not rolling forward"
+                )
+            chunk_revolutions = max(1, int(round(s.interval * rate / TWO_PI)))
+            chunk = self._advance(
+                surface,
+                y,
+                t,
+                step,
+                target_angle=angle + TWO_PI * chunk_revolutions,
+                t_stop=window_start + 10.0 * s.max_window,
+                energy_bins=energy,
+                trace=trace,
+                diagnostics=energy_diagnostics,
+            )
+            trace_count = chunk.trace_count
+            t, step = chunk.t, chunk.next_step
+            if chunk.status == inner_kernel.LIFT_OFF:
+                lift_off = True
+                break
+            if chunk.status != inner_kernel.REACHED_TARGET:
+                raise InnerIntegrationError(
+                    f"wear collection: the contact did not complete {chunk_revolutions} revolutions "
+                    f"within {10 * s.max_window} s of fast time"
+                )
+            revolutions += chunk_revolutions
+            window = t - window_start
+            mean = n * energy / window
+            if previous is not None:
+                scale = np.ptp(mean) + s.range_floor * abs(np.mean(mean))
+                change = float(np.max(np.abs(mean - previous)) / scale)
+                checks_window.append(window)
+                checks_change.append(change)
+                running_means.append(mean.copy())
+            previous = mean
+            if window >= s.min_window and change <= s.tolerance:
+                converged = True
+                break
+            if window >= s.max_window:
+                break
+        window = t - window_start
+        mean = n * energy / window if window > 0 else np.full(n, np.nan)
+        for index in (inner_kernel.D_MIN_NORMAL,):
+            diagnostics[index] = min(diagnostics[index], energy_diagnostics[index])
+        diagnostics[inner_kernel.D_MAX_NORMAL] = max(
+            diagnostics[inner_kernel.D_MAX_NORMAL], energy_diagnostics[inner_kernel.D_MAX_NORMAL]
+        )
+        if lift_off:
+            message = f"lift-off at t = {t:.6g} s (F_N <= 0)"
+        elif converged:
+            message = f"converged after {window:.3g} s ({revolutions} revolutions), change {change:.2g}"
+        else:
+            message = (
+                f"not converged: window reached max_window = {s.max_window} s with change {change:.2g} "
+                f"> tolerance {s.tolerance}; raise collection.max_window or loosen collection.tolerance"
+            )
+        return CollectionResult(
+            mean_power_density=mean,
+            window=window,
+            revolutions=revolutions,
+            converged=converged,
+            lift_off=lift_off,
+            mean_power=float(energy_diagnostics[inner_kernel.D_ENERGY] / window) if window > 0 else math.nan,
+            min_normal_force=float(diagnostics[inner_kernel.D_MIN_NORMAL]),
+            max_normal_force=float(diagnostics[inner_kernel.D_MAX_NORMAL]),
+            final_change=change,
+            speed=self.model.forward_speed(y),
+            checks_window=np.array(checks_window),
+            checks_change=np.array(checks_change),
+            running_means=np.array(running_means).reshape(-1, n),
+            trace=trace[:trace_count].copy(),
+            state=DynamicState(y, t, step),
+            message=message,
+        )

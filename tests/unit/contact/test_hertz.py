@@ -28,10 +28,10 @@ def test_equal_curvatures_match_circular_closed_form(radius, force):
     res = hertz_contact(1 / radius, 1 / radius, force, E_STAR)
     a_ref = (3 * force * r_rel / (4 * E_STAR)) ** (1 / 3)
     # Same closed form reached through K(0) = E(0) = pi/2: agreement to rounding, 1e-12.
-    assert res.a == pytest.approx(a_ref, rel=1e-12)
-    assert res.b == pytest.approx(a_ref, rel=1e-12)
-    assert res.approach == pytest.approx(a_ref**2 / r_rel, rel=1e-12)
-    assert res.peak_pressure == pytest.approx(3 * force / (2 * math.pi * a_ref**2), rel=1e-12)
+    assert res.a == pytest.approx(a_ref, rel=1e-12, abs=0)
+    assert res.b == pytest.approx(a_ref, rel=1e-12, abs=0)
+    assert res.approach == pytest.approx(a_ref**2 / r_rel, rel=1e-12, abs=0)
+    assert res.peak_pressure == pytest.approx(3 * force / (2 * math.pi * a_ref**2), rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("big_a, big_b", [(1.0, 2.0), (1.087, 1.667), (5.0, 0.2), (1.0, 1.0 + 1e-7), (1.0, 400.0)])
@@ -47,8 +47,8 @@ def test_ellipse_satisfies_johnson_gap_relations(big_a, big_b):
     if e2 < 1e-5:
         # Circular limit: A = B = p0 pi/(4 E* a) (Johnson 3.41).
         expected = res.peak_pressure * math.pi / (4 * E_STAR * major)
-        assert big_a == pytest.approx(expected, rel=1e-6)
-        assert big_b == pytest.approx(expected, rel=1e-6)
+        assert big_a == pytest.approx(expected, rel=1e-6, abs=0)
+        assert big_b == pytest.approx(expected, rel=1e-6, abs=0)
         return
     k, e = ellipk(e2), ellipe(e2)
     fac = res.peak_pressure * minor / (E_STAR * major**2 * e2)
@@ -56,11 +56,11 @@ def test_ellipse_satisfies_johnson_gap_relations(big_a, big_b):
     curv_along_minor = fac * ((major / minor) ** 2 * e - k)
     # The larger curvature belongs to the direction of the shorter semi-axis.
     if res.a >= res.b:
-        assert big_a == pytest.approx(curv_along_major, rel=1e-9)
-        assert big_b == pytest.approx(curv_along_minor, rel=1e-9)
+        assert big_a == pytest.approx(curv_along_major, rel=1e-9, abs=0)
+        assert big_b == pytest.approx(curv_along_minor, rel=1e-9, abs=0)
     else:
-        assert big_b == pytest.approx(curv_along_major, rel=1e-9)
-        assert big_a == pytest.approx(curv_along_minor, rel=1e-9)
+        assert big_b == pytest.approx(curv_along_major, rel=1e-9, abs=0)
+        assert big_a == pytest.approx(curv_along_minor, rel=1e-9, abs=0)
 
 
 def test_approach_equals_centre_displacement_of_ellipsoidal_pressure():
@@ -69,16 +69,16 @@ def test_approach_equals_centre_displacement_of_ellipsoidal_pressure():
     res = hertz_contact(1.0, 3.0, 1e4, E_STAR)
     integral, _ = quad(lambda t: (math.cos(t) ** 2 / res.a**2 + math.sin(t) ** 2 / res.b**2) ** -0.5,
                        0, 2 * math.pi, epsabs=0, epsrel=1e-12)
-    assert res.approach == pytest.approx(res.peak_pressure * integral / (4 * E_STAR), rel=1e-9)
+    assert res.approach == pytest.approx(res.peak_pressure * integral / (4 * E_STAR), rel=1e-9, abs=0)
 
 
 def test_swapping_curvatures_swaps_axes_and_force_scaling():
     r1 = hertz_contact(1.0, 4.0, 1e4, E_STAR)
     r2 = hertz_contact(4.0, 1.0, 1e4, E_STAR)
-    assert (r1.a, r1.b) == pytest.approx((r2.b, r2.a), rel=1e-12)
+    assert (r1.a, r1.b) == pytest.approx((r2.b, r2.a), rel=1e-12, abs=0)
     # Semi-axes scale as N^(1/3) (Hertz); exact up to rounding.
     r3 = hertz_contact(1.0, 4.0, 8e4, E_STAR)
-    assert r3.a / r1.a == pytest.approx(2.0, rel=1e-12)
+    assert r3.a / r1.a == pytest.approx(2.0, rel=1e-12, abs=0)
     assert r3.mean_pressure == pytest.approx(r3.normal_force / (math.pi * r3.a * r3.b))
 
 

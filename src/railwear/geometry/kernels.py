@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 BIG = 1.0e3  # gap [m] returned outside the rail grid: never a minimum
+MAX_ROLL = 0.1  # [rad] bound of the roll iteration (real wheelsets stay below 0.03)
 
 # columns of the per-side result row
 C_U, C_Y, C_X, C_GAP, C_RSLOPE, C_RCURV, C_WSLOPE, C_WCURV, C_RHO, C_U2, C_Y2, C_GAP2, C_RSLOPE2, C_RHO2 = range(14)
@@ -35,7 +36,7 @@ def hermite(x0, h, f, df, x):
     """Cubic Hermite value and derivative on a uniform grid (start x0, step h) at x."""
     n = f.size
     s = (x - x0) / h
-    if s < 0.0 or s > n - 1:
+    if not (s >= 0.0 and s <= n - 1):  # also catches NaN
         return np.nan, np.nan
     i = int(s)
     if i >= n - 1:
@@ -54,6 +55,8 @@ def hermite(x0, h, f, df, x):
 def linear(x0, h, f, x):
     n = f.size
     s = (x - x0) / h
+    if s != s:
+        return np.nan
     if s < 0.0:
         s = 0.0
     if s > n - 1:
@@ -251,22 +254,30 @@ def solve_pose(y, yaw, phi_start, hint_r, hint_l, eR, eL, r0R, r0L,
         r = _side_local(hint_r[0], hint_r[1], y, phi, yaw, eR, r0R, uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR)
         l = _side_local(hint_l[0], hint_l[1], -y, -phi, -yaw, eL, r0L, uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL)
         verified = False
+        if r[1] >= 0.5 * BIG or l[1] >= 0.5 * BIG:  # hints lead off the rail: search globally
+            r = side_min(y, phi, yaw, eR, r0R, uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR, min_separation)
+            l = side_min(-y, -phi, -yaw, eL, r0L, uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL, min_separation)
+            verified = True
     else:
         r = side_min(y, phi, yaw, eR, r0R, uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR, min_separation)
         l = side_min(-y, -phi, -yaw, eL, r0L, uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL, min_separation)
         verified = True
     for _round in range(8):
+        if r[1] >= 0.5 * BIG or l[1] >= 0.5 * BIG:
+            break  # a wheel is off its rail: no contact pose (NaN results)
         f = r[1] - l[1]
         if abs(f) < tol and verified:
             break
         phi_old, f_old = phi, f
-        phi = phi - f / slope
+        phi = min(max(phi - f / slope, -MAX_ROLL), MAX_ROLL)
         for _ in range(30):
             if abs(f) < tol:
                 break
             it += 1
             r = _side_local(r[0], r[2], y, phi, yaw, eR, r0R, uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR)
             l = _side_local(l[0], l[2], -y, -phi, -yaw, eL, r0L, uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL)
+            if r[1] >= 0.5 * BIG or l[1] >= 0.5 * BIG:
+                break  # left the local minimum's neighbourhood: verify globally
             f = r[1] - l[1]
             if abs(f) < tol:
                 break
@@ -275,11 +286,13 @@ def solve_pose(y, yaw, phi_start, hint_r, hint_l, eR, eL, r0R, r0L,
                 if s < -0.2 * (eR + eL) and s > -5.0 * (eR + eL):
                     slope = s
             phi_old, f_old = phi, f
-            phi = phi - f / slope
+            phi = min(max(phi - f / slope, -MAX_ROLL), MAX_ROLL)
         # verify with a global search at the new roll
         r = side_min(y, phi, yaw, eR, r0R, uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR, min_separation)
         l = side_min(-y, -phi, -yaw, eL, r0L, uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL, min_separation)
         verified = True
+    if r[1] >= 0.5 * BIG or l[1] >= 0.5 * BIG:
+        return np.nan, np.nan, it, (np.nan, BIG, np.nan, BIG), (np.nan, BIG, np.nan, BIG)
     zc = 0.5 * (r[1] + l[1])
     return phi, zc, it, r, l
 
@@ -339,7 +352,8 @@ def contact_table(shifts, yaws, eR, eL, r0R, r0L,
                                              uR0, huR, zwR, dzwR, yR0, hR, zrR, dzrR,
                                              uL0, huL, zwL, dzwL, yL0, hL, zrL, dzrL, min_separation, tol)
         pose[i, 0] = phi
-        phi_prev = phi
+        if phi == phi:
+            phi_prev = phi
         hint_r = (rmin[0], rmin[2])
         hint_l = (lmin[0], lmin[2])
         pose[i, 1] = zc

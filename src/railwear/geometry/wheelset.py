@@ -62,6 +62,7 @@ class _Side:
     rail_ztop: float
     incline: float  # angle [rad] applied to the rail file
     incline_shift: tuple = (0.0, 0.0)
+    rail_given: Profile | None = None  # the rail as given, before the inclination
 
 
 def _grid(profile: Profile, step: float, lo=None, hi=None):
@@ -165,7 +166,7 @@ class WheelsetGeometry:
         offset = 0.5 * self.gauge - vg
         v0, hr, zr, dzr, ddzr = _grid(inclined, rail_step)
         return _Side(wheel, inclined, e0, float(r0), u0, hu, zw, dzw, ddzw, offset + v0, hr,
-                     zr - ztop, dzr, ddzr, offset, ztop, self.incline, shift)
+                     zr - ztop, dzr, ddzr, offset, ztop, self.incline, shift, rail)
 
     def _rail_file_y(self, side: _Side, y_local, z_local):
         """Local contact point -> lateral coordinate in the rail file (before inclination)."""
@@ -225,8 +226,8 @@ class WheelsetGeometry:
         def add(name, data, units, desc, dims=("y", "side")):
             var[name] = xr.Variable(dims, data, attrs={"units": units, "description": desc})
 
-        add("roll", pose[:, 0], "rad", "wheelset roll angle, > 0 lowers the right wheel", ("y",))
-        add("yaw", yaws, "rad", "wheelset yaw angle", ("y",))
+        add("roll_angle", pose[:, 0], "rad", "wheelset roll angle, > 0 lowers the right wheel", ("y",))
+        add("yaw_angle", yaws, "rad", "wheelset yaw angle", ("y",))
         add("axle_height", -zc, "m", "axle-centre height above the rail-top level", ("y",))
         add("iterations", pose[:, 2].astype(np.int32), "1", "roll iterations", ("y",))
         add("wheel_contact", stack(lambda n, r, s: r[:, K.C_U]), "m",
@@ -287,7 +288,7 @@ class WheelsetGeometry:
         if side not in ("left", "right"):
             raise GeometryError(f"side must be 'left' or 'right', got {side!r}")
         if roll is None:
-            roll = float(self.contact(y, yaw)["roll"])
+            roll = float(self.contact(y, yaw)["roll_angle"])
         s = self.right if side == "right" else self.left
         sg = 1.0 if side == "right" else -1.0
         u = s.u0 + s.hu * np.arange(s.zw.size)
@@ -308,14 +309,37 @@ class Jump:
     wheel_after: float
 
 
-def find_jumps(table: xr.Dataset, threshold: float = 1.0e-3) -> list[Jump]:
-    """Jumps of the wheel contact point larger than ``threshold`` [m] between neighbouring shifts."""
+def find_jumps(geometry: WheelsetGeometry, table: xr.Dataset, threshold: float = 0.3e-3,
+               resolution: float = 1e-8) -> list[Jump]:
+    """Jumps of the wheel contact point, located by bisection in the lateral shift.
+
+    Each step of the table where the contact point moves more than ``threshold`` [m] is
+    bisected (solving the contact at the midpoint) until the shift interval is below
+    ``resolution`` [m]; if the contact point still moves more than ``threshold`` across it,
+    that is a jump (a switch between two local minima of the distance function), reported
+    with the shifts and wheel positions either side. Continuous fast motion is not a jump.
+    """
     out = []
     y = table["y"].values
+    yaw = table["yaw_angle"].values
     for side in ("left", "right"):
+        col = 1 if side == "right" else 0
         u = table["wheel_contact"].sel(side=side).values
         for i in np.nonzero(np.abs(np.diff(u)) > threshold)[0]:
-            out.append(Jump(side, float(y[i]), float(y[i + 1]), float(u[i]), float(u[i + 1])))
+            a, b, ua, ub = float(y[i]), float(y[i + 1]), float(u[i]), float(u[i + 1])
+            psi = 0.5 * float(yaw[i] + yaw[i + 1])
+            while abs(b - a) > resolution:
+                m = 0.5 * (a + b)
+                _, right, left = geometry._run(np.array([m]), np.array([psi]))
+                um = float((right if col else left)[0, K.C_U])
+                if abs(um - ua) > abs(ub - um):
+                    b, ub = m, um
+                else:
+                    a, ua = m, um
+                if abs(ub - ua) <= threshold:
+                    break
+            if abs(ub - ua) > threshold:
+                out.append(Jump(side, a, b, ua, ub))
     return out
 
 

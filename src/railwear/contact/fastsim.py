@@ -85,50 +85,59 @@ def fastsim_kernel(
     """
     ny, nx = pz.shape
     dy = 2.0 * b / ny
-    # First pass: pressure shape, normalised so that its cell sum is exactly N.
-    shape_sum = 0.0
+    inv_flex = 1.0 / flexibility
+    # The pressure shape is separable on this grid: with s_j = sqrt(1 - y_j^2/b^2) and the
+    # strip coordinate u_i = x/A(y_j) (the same for all strips), 1 - x^2/a^2 - y^2/b^2 =
+    # s_j^2 (1 - u_i^2). Normalised so that the cell sum is exactly N.
+    q = np.empty(nx)
+    q_sum = 0.0
+    for i in range(nx):
+        u = 1.0 - (2.0 * i + 1.0) / nx
+        q[i] = math.sqrt(1.0 - u * u) if elliptical else 1.0 - u * u
+        q_sum += q[i]
+    strip_sum = 0.0
     for j in range(ny):
         y = -b + dy * (j + 0.5)
-        half = a * math.sqrt(max(1.0 - (y / b) ** 2, 0.0))
-        dx = 2.0 * half / nx
-        for i in range(nx):
-            x = half - dx * (i + 0.5)
-            r2 = 1.0 - (x / a) ** 2 - (y / b) ** 2
-            if r2 < 0.0:
-                r2 = 0.0
-            s = math.sqrt(r2) if elliptical else r2
-            pz[j, i] = s
-            shape_sum += s * dx * dy
-    scale = normal_force / shape_sum if shape_sum > 0.0 else 0.0
+        sj = math.sqrt(max(1.0 - (y / b) ** 2, 0.0))
+        strip_sum += (sj if elliptical else sj * sj) * (2.0 * a * sj / nx) * dy
+    total = q_sum * strip_sum
+    scale = normal_force / total if total > 0.0 else 0.0
     fx = 0.0
     fy = 0.0
     mz = 0.0
     power = 0.0
     for j in range(ny):
         y = -b + dy * (j + 0.5)
-        half = a * math.sqrt(max(1.0 - (y / b) ** 2, 0.0))
+        sj = math.sqrt(max(1.0 - (y / b) ** 2, 0.0))
+        half = a * sj
         dx = 2.0 * half / nx
-        wx = xi - phi * y
+        area = dx * dy
+        p_strip = scale * (sj if elliptical else sj * sj)
+        wx_step = (xi - phi * y) * inv_flex
         tx = 0.0
         ty = 0.0
+        sfx = 0.0
+        sfy = 0.0
+        smz = 0.0
+        spow = 0.0
         for i in range(nx):
             x = half - dx * (i + 0.5)
             h = 0.5 * dx if i == 0 else dx
-            p = pz[j, i] * scale
+            p = p_strip * q[i]
             pz[j, i] = p
-            trial_x = tx - h * wx / flexibility
+            trial_x = tx - h * wx_step
             # Rigid slip at the midpoint of the step (second order in the spin term).
-            trial_y = ty - h * (eta + phi * (x + 0.5 * h)) / flexibility
-            trial = math.sqrt(trial_x * trial_x + trial_y * trial_y)
+            trial_y = ty - h * (eta + phi * (x + 0.5 * h)) * inv_flex
+            trial2 = trial_x * trial_x + trial_y * trial_y
             bound = mu * p
-            if trial <= bound:
+            if trial2 <= bound * bound:
                 tx = trial_x
                 ty = trial_y
-                svx = 0.0
-                svy = 0.0
-                dens = 0.0
+                vx[j, i] = 0.0
+                vy[j, i] = 0.0
+                power_density[j, i] = 0.0
             else:
-                f = bound / trial
+                f = bound / math.sqrt(trial2)
                 prev_x = tx
                 prev_y = ty
                 tx = f * trial_x
@@ -139,26 +148,29 @@ def fastsim_kernel(
                 # The slip velocity is the mean over the step from the previous cell centre,
                 # so it works against the mean traction of that step (midpoint rule).
                 dens = -(0.5 * (tx + prev_x) * svx + 0.5 * (ty + prev_y) * svy)
+                vx[j, i] = svx
+                vy[j, i] = svy
+                power_density[j, i] = dens
+                spow += dens
             px[j, i] = tx
             py[j, i] = ty
-            vx[j, i] = svx
-            vy[j, i] = svy
-            power_density[j, i] = dens
-            area = dx * dy
-            fx += tx * area
-            fy += ty * area
-            mz += (x * ty - y * tx) * area
-            power += dens * area
+            sfx += tx
+            sfy += ty
+            smz += x * ty - y * tx
+        fx += sfx * area
+        fy += sfy * area
+        mz += smz * area
+        power += spow * area
         # Exit half-step from the last cell centre to the trailing edge, where the bound is
         # zero: the traction drops to zero and the elastic energy L t^2/2 still stored in the
         # particle is dissipated. Booked on the last cell; it makes the summed power telescope
         # to the work rate of the forces.
         h = 0.5 * dx
-        trial_x = tx - h * wx / flexibility
-        trial_y = ty - h * (eta - phi * (half - 0.5 * h)) / flexibility
+        trial_x = tx - h * wx_step
+        trial_y = ty - h * (eta - phi * (half - 0.5 * h)) * inv_flex
         exit_power = 0.5 * speed * flexibility * (tx * trial_x + ty * trial_y) * dy
         if exit_power > 0.0 and dx > 0.0:
-            power_density[j, nx - 1] += exit_power / (dx * dy)
+            power_density[j, nx - 1] += exit_power / area
             power += exit_power
     return fx, fy, mz, power
 

@@ -154,7 +154,7 @@ class WheelsetGeometry:
         shift = (0.0, 0.0)
         inclined = rail
         if self.incline:
-            tilted = rail.rotated(-self.incline)
+            tilted = rail.rotated(-self.incline, allow_overhang=True)
             yt, zt = rail_top(tilted)
             shift = (-yt, -zt)
             inclined = tilted.shifted(*shift)
@@ -269,6 +269,8 @@ class WheelsetGeometry:
             "inclination": self.inclination, "gap_tolerance_m": self.gap_tolerance,
             "wheel_left": self.left.wheel.name, "wheel_right": self.right.wheel.name,
             "rail_left": self.left.rail.name, "rail_right": self.right.rail.name,
+            "wheel_flange_back_y_left_m": 0.5 * self.flange_back - self.left.e0,
+            "wheel_flange_back_y_right_m": 0.5 * self.flange_back - self.right.e0,
             "conventions": "track y to the right, z down; profiles right-hand (flange/gauge at -y), z down",
         })
         return ds

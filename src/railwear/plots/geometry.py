@@ -16,22 +16,26 @@ from railwear.geometry.wheelset import WheelsetGeometry  # noqa: E402
 
 def plot_contact_positions(tables: dict, path, side: str = "right", title: str | None = None) -> Path:
     """Wheel contact position [mm, wheel profile coordinates] vs lateral shift [mm] for several
-    tables (e.g. {'S1002 new': t1, 'worn': t2}); jumps show as vertical steps (Fig. 7)."""
+    tables (e.g. {'S1002 new': t1, 'worn': t2}); jumps show as vertical steps (Fig. 7).
+
+    Positions are measured from the taping line 70 mm from each wheel's flange back, so that
+    profiles with different file origins compare."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(7.0, 4.6))
     styles = ["-", "--", "-.", ":"]
     for k, (label, tb) in enumerate(tables.items()):
         y = tb["y"].values * 1e3
-        u = tb["wheel_contact"].sel(side=side).values * 1e3
+        ref = tb.attrs[f"wheel_flange_back_y_{side}_m"] + 0.070  # taping line in file coordinates
+        u = (tb["wheel_contact"].sel(side=side).values - ref) * 1e3
         ax.plot(y, u, styles[k % len(styles)], lw=1.8, label=label)
         second = tb["has_second"].sel(side=side).values
         if second.any():
-            ax.plot(y[second], tb["second_wheel_contact"].sel(side=side).values[second] * 1e3, ".",
+            ax.plot(y[second], (tb["second_wheel_contact"].sel(side=side).values[second] - ref) * 1e3, ".",
                     ms=3, color=ax.lines[-1].get_color(), alpha=0.6,
                     label=f"{label}: second point (gap <= {tb.attrs['gap_tolerance_m'] * 1e3:.2g} mm)")
     ax.set_xlabel("lateral shift of the wheelset y [mm] (towards this wheel's flange +)" if side == "right"
                   else "lateral shift of the wheelset y [mm]")
-    ax.set_ylabel(f"contact point on the {side} wheel [mm]\n(profile coordinate, flange at -)")
+    ax.set_ylabel(f"contact point on the {side} wheel [mm]\n(from the taping line, flange at -)")
     ax.set_title(title or f"Contact position on the {side} wheel vs lateral shift (cf. paper Fig. 7)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")

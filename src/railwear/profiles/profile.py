@@ -171,16 +171,20 @@ class Profile:
         fb = None if self.flange_back_y is None else self.flange_back_y + dy
         return self._replace(self.y + dy, self.z + dz, flange_back_y=fb)
 
-    def rotated(self, angle: float, centre: tuple[float, float] = (0.0, 0.0)) -> "Profile":
+    def rotated(self, angle: float, centre: tuple[float, float] = (0.0, 0.0),
+                allow_overhang: bool | None = None) -> "Profile":
         """Rotate by ``angle`` [rad] about ``centre``: positive turns +y towards +z (down).
 
-        For a right rail (gauge face at -y) a positive angle is the inclination towards the
-        track centre: the crown's highest point moves to the gauge side.
+        A rail's inclination towards the track centre is a negative angle here (see
+        :func:`railwear.profiles.incline_rail`). ``allow_overhang`` overrides the profile's
+        setting (a tilted flank may become vertical).
         """
         c, s = np.cos(angle), np.sin(angle)
         yc, zc = centre
         dy, dz = self.y - yc, self.z - zc
-        return self._replace(yc + c * dy - s * dz, zc + s * dy + c * dz, flange_back_y=self.flange_back_y)
+        over = self.allow_overhang if allow_overhang is None else allow_overhang
+        return self._replace(yc + c * dy - s * dz, zc + s * dy + c * dz, flange_back_y=self.flange_back_y,
+                             allow_overhang=over)
 
     def with_smoothing(self, smoothing: float) -> "Profile":
         return self._replace(self.y, self.z, smoothing=smoothing)

@@ -149,7 +149,7 @@ def incline_rail(rail: Profile, inclination: float) -> Profile:
     ang = inclination_angle(inclination)
     if ang == 0.0:
         return rail
-    tilted = rail.rotated(-ang)
+    tilted = rail.rotated(-ang, allow_overhang=True)  # a 1:20 flank turns vertical at 1:20
     y_top, z_top = rail_top(tilted)
     return tilted.shifted(-y_top, -z_top)
 
@@ -187,6 +187,6 @@ def uic60(inclination: float = 0.0, step_mm: float = 0.1, smoothing: float = 0.0
                    source="UIC60 (60E1) head arcs R300/R80/R13, 1:20 flank")
     if inclination:
         rail = incline_rail(rail, inclination)
-        rail = Profile(rail.y, rail.z, kind="rail", smoothing=smoothing,
+        rail = Profile(rail.y, rail.z, kind="rail", smoothing=smoothing, allow_overhang=True,
                        name=f"UIC60 1:{1 / inclination:g}", source=rail.source)
     return rail

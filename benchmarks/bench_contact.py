@@ -15,6 +15,7 @@ from railwear.contact.creep_laws import (
     vermeulen_johnson_kernel,
 )
 from railwear.contact.fastsim import fastsim_flexibility_kernel, fastsim_kernel, fastsim_numpy
+from railwear.contact.hertz import hertz_contact, hertz_kernel
 
 A, B, N, MU, G, NU, V = 6.304e-3, 12.61e-3, 106.7e3, 0.33, 82e9, 0.28, 20.0
 XI, ETA, PHI = 1.0e-3, 0.6e-3, 0.4
@@ -85,6 +86,11 @@ def main() -> None:
         t_py = per_call(lambda: lw.forces(XI, ETA, PHI, N, A, B, MU, G, NU, V), min_time=0.3)
         print(f"{name}: {t * 1e9:.0f} ns/call inside numba (incl. Kalker coefficients), "
               f"{t_py * 1e6:.1f} us/call via the Python interface, ratio x{t_py / t:.0f}")
+
+    t_hk = per_call(lambda: hertz_kernel(1.087, 1.667, N, 1.1e11), min_time=0.3)
+    t_hs = per_call(lambda: hertz_contact(1.087, 1.667, N, 1.1e11), min_time=0.3)
+    print(f"hertz: numba kernel {t_hk * 1e6:.2f} us/call, scipy version {t_hs * 1e6:.1f} us/call, "
+          f"ratio x{t_hs / t_hk:.0f}")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ Laws
 ``vermeulen-johnson``    Vermeulen & Johnson (1964) cubic saturation
                          ``F/(mu N) = 1 - (1 - beta/3)^3`` for beta = |F_lin|/(mu N) < 3, else 1,
                          applied to Kalker's linear force from xi and eta. Their theory has no
-                         spin: phi is ignored (pure spin gives no force).
+                         spin: phi is ignored (pure spin gives no force and no moment).
 ``shen-hedrick-elkins``  Shen, Hedrick & Elkins (1983): the same saturation applied to Kalker's
                          linear force including the spin term -G c^3 C23 phi. With phi = 0 it
                          equals ``vermeulen-johnson`` (both take Kalker's slopes).
@@ -23,7 +23,9 @@ Laws
                          eps = 2/3 C pi a^2 b s/(mu N), C = 3/8 G/a sqrt((C11 xi/s)^2 + (C22 eta/s)^2),
                          s = sqrt(xi^2 + eta^2); Fx = -F xi/s, Fy = -F eta/s + F_yS with Polach's
                          spin term (below). kA = kS = 1 by default, then the small-creepage
-                         slope is Kalker's; otherwise it is (kA + kS)/2 times Kalker's.
+                         slope is Kalker's; otherwise it is (kA + kS)/2 times Kalker's. Polach
+                         adds the spin force to the saturated force; railwear caps the sum at
+                         mu N (the two can otherwise exceed it by up to ~40 %).
 ``polach-falling``       Polach (2005) with falling friction mu(w) = mu0 [(1 - A) exp(-B w) + A],
                          w = V s_C the slip velocity, mu0 the given friction coefficient.
                          Defaults kA = 1.0, kS = 0.4, A = 0.4, B = 0.6 s/m: the dry-rail set as
@@ -37,8 +39,8 @@ eps_M = 8/3 G b sqrt(ab) C23 s_C/(mu N k), delta = (eps_M^2 - 1)/(eps_M^2 + 1),
 K_M = |eps_M| (delta^3/3 - delta^2/2 + 1/6) - sqrt((1 - delta^2)^3)/3,
 F_yS = 9/16 a mu N K_M k phi/s_C, which tends to -G c^3 C23 phi at small creepage.
 
-Spin moment. Only Kalker's linear theory and FASTSIM give Mz; the other laws return Kalker's
-linear Mz (with the simplified-theory C33, see :mod:`railwear.contact.kalker`) scaled by the
+Spin moment. Only Kalker's linear theory and FASTSIM give Mz; Vermeulen-Johnson returns 0; the
+other laws return Kalker's linear Mz (with the simplified-theory C33, see :mod:`railwear.contact.kalker`) scaled by the
 law's reduction |F|/|F_lin| of the tangential force. This is a rough estimate; the spin moment
 is small in wheel-rail contact and rarely needed.
 
@@ -135,7 +137,7 @@ def _saturated(xi, eta, phi, normal_force, a, b, mu, shear_modulus, poisson, spe
         return 0.0, 0.0, 0.0, 0.0
     fx, fy, mz = _linear(xi, eta, phi if spin_in_force else 0.0, a, b, shear_modulus, poisson)
     if not spin_in_force:
-        mz = _linear(xi, eta, phi, a, b, shear_modulus, poisson)[2]
+        mz = 0.0  # Vermeulen-Johnson: no spin theory, no moment (keeps the power >= 0)
     factor = _cubic_saturation_factor(math.hypot(fx, fy), mu * normal_force)
     fx *= factor
     fy *= factor
@@ -192,6 +194,12 @@ def polach_kernel(
             max(1.0 - delta * delta, 0.0) ** 3
         ) / 3.0
         fy += 9.0 / 16.0 * a * mu_n * k_m * k * phi / s_c
+    # Polach adds the spin force to the saturated translational force, which can exceed the
+    # friction limit (by up to ~40 % at large spin with moderate creepage): cap |F| at mu N.
+    total = math.hypot(fx, fy)
+    if total > mu_n:
+        fx *= mu_n / total
+        fy *= mu_n / total
     lx, ly, lmz = _linear(xi, eta, phi, a, b, g, poisson)
     f_lin = math.hypot(lx, ly)
     mz = lmz * (math.hypot(fx, fy) / f_lin if f_lin > 0.0 else 1.0)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numba import njit
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipkm1
 
@@ -39,6 +40,8 @@ from railwear.contact.errors import ContactInputError, require_poisson, require_
 
 __all__ = [
     "HertzContact",
+    "elliptic_ke_kernel",
+    "hertz_kernel",
     "contact_modulus",
     "hertz_contact",
     "hertz_shape_ratio",
@@ -167,3 +170,92 @@ def hertz_contact(
     p0 = 3.0 * force / (2.0 * math.pi * a * b)
     approach = p0 * minor * big_k / modulus
     return HertzContact(a=a, b=b, approach=approach, peak_pressure=p0, normal_force=force)
+
+
+# ----------------------------------------------------------------------------------------------
+# numba versions for ODE right-hand sides (no scipy inside compiled code)
+# ----------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def elliptic_ke_kernel(g: float) -> tuple[float, float]:
+    """Complete elliptic integrals (K, E) of modulus k = sqrt(1 - g^2), 0 < g <= 1, by the AGM.
+
+    Arithmetic-geometric mean a_n, b_n from (1, g), c_0 = k: K = pi/(2 a_inf) and
+    E = K (1 - sum_n 2^(n-1) c_n^2) (Abramowitz & Stegun 17.6). Passing g, not m = k^2, keeps
+    slender ellipses accurate.
+    """
+    a = 1.0
+    b = g
+    c2 = 1.0 - g * g
+    total = 0.5 * c2
+    weight = 0.5
+    for _ in range(40):
+        c = 0.5 * (a - b)
+        a_next = 0.5 * (a + b)
+        b = math.sqrt(a * b)
+        a = a_next
+        weight *= 2.0
+        total += weight * c * c
+        if abs(c) < 1e-17 * a:
+            break
+    big_k = math.pi / (2.0 * a)
+    return big_k, big_k * (1.0 - total)
+
+
+@njit(cache=True)
+def _shape_ratio_kernel(g: float) -> float:
+    big_k, big_e = elliptic_ke_kernel(g)
+    return (big_e / (g * g) - big_k) / (big_k - big_e)
+
+
+@njit(cache=True)
+def hertz_kernel(curvature_x: float, curvature_y: float, normal_force: float,
+                 e_star: float) -> tuple[float, float, float, float]:
+    """(a, b, approach, peak_pressure) as :func:`hertz_contact`, for positive inputs; no checks.
+
+    The axis ratio g solves ln f(g) = ln(ratio) on t = ln g by the Illinois (modified regula
+    falsi) method inside the bracket [1e-7, 1 - 1e-6], to |dt| < 1e-13.
+    """
+    big_a = curvature_x
+    big_b = curvature_y
+    ratio = max(big_a, big_b) / min(big_a, big_b)
+    if ratio - 1.0 < 1.5e-6:
+        g = 1.0 - (ratio - 1.0) / 1.5
+    else:
+        target = math.log(ratio)
+        t_lo = math.log(1e-7)
+        t_hi = math.log(1.0 - 1e-6)
+        h_lo = math.log(_shape_ratio_kernel(math.exp(t_lo))) - target  # > 0
+        h_hi = math.log(_shape_ratio_kernel(math.exp(t_hi))) - target  # < 0
+        t = t_hi
+        side = 0
+        for _ in range(100):
+            t = (t_lo * h_hi - t_hi * h_lo) / (h_hi - h_lo)
+            h = math.log(_shape_ratio_kernel(math.exp(t))) - target
+            if h > 0.0:
+                t_lo, h_lo = t, h
+                if side == 1:
+                    h_hi *= 0.5
+                side = 1
+            else:
+                t_hi, h_hi = t, h
+                if side == -1:
+                    h_lo *= 0.5
+                side = -1
+            if t_hi - t_lo < 1e-13 or abs(h) < 1e-15:
+                break
+        g = math.exp(t)
+    big_k, big_e = elliptic_ke_kernel(g)
+    rho = 2.0 / (big_a + big_b)
+    c = (3.0 * normal_force * rho * big_e / (4.0 * math.pi * e_star * math.sqrt(g))) ** (1.0 / 3.0)
+    minor = c * math.sqrt(g)
+    major = c / math.sqrt(g)
+    if big_a >= big_b:
+        a = minor
+        b = major
+    else:
+        a = major
+        b = minor
+    p0 = 3.0 * normal_force / (2.0 * math.pi * a * b)
+    return a, b, p0 * minor * big_k / e_star, p0

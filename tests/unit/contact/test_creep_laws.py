@@ -196,3 +196,27 @@ def test_unknown_law_and_bad_inputs():
         PolachLaw(k_s=1.5)
     with pytest.raises(ContactInputError, match="normal_force"):
         get_law("shen-hedrick-elkins").forces(1e-3, 0, 0, -N, A, B, MU)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_creep = st.floats(-2e-2, 2e-2, allow_nan=False)
+_spin = st.floats(-5.0, 5.0, allow_nan=False)
+_ratio = st.floats(0.02, 50.0)
+
+
+@settings(max_examples=150, deadline=None)
+@given(name=st.sampled_from([n for n in LAWS if n != "fastsim"]), xi=_creep, eta=_creep, phi=_spin,
+       ratio=_ratio, speed=st.floats(0.1, 100.0))
+def test_random_states_obey_friction_limit_power_and_oddness(name, xi, eta, phi, ratio, speed):
+    # Physics for any state: dissipation >= 0, |F| <= mu N (mu(w) N), odd under reversal.
+    lw = get_law(name)
+    a = math.sqrt(A * B * ratio)
+    b = A * B / a
+    r = lw.forces(xi, eta, phi, N, a, b, MU, G, NU, speed=speed)
+    scale = speed * MU * N * (abs(xi) + abs(eta) + abs(phi) * a + 1e-12)
+    assert r.power >= -1e-12 * scale
+    if name != "kalker-linear":
+        assert math.hypot(r.fx, r.fy) <= MU * N * (1 + 1e-12)
+    neg = lw.forces(-xi, -eta, -phi, N, a, b, MU, G, NU, speed=speed)
+    assert (neg.fx, neg.fy) == pytest.approx((-r.fx, -r.fy), abs=1e-9 * MU * N)

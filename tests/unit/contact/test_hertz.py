@@ -96,3 +96,24 @@ def test_bad_input_names_the_value(args, word):
     with pytest.raises(ContactInputError, match=word):
         hertz_contact(*args)
     assert issubclass(ContactInputError, ValueError)
+
+
+from railwear.contact.hertz import elliptic_ke_kernel, hertz_kernel  # noqa: E402
+
+
+@pytest.mark.parametrize("g", [1e-6, 1e-3, 0.1, 0.5, 0.9, 0.999, 1.0])
+def test_agm_elliptic_integrals_match_scipy(g):
+    # AGM (numba) vs scipy's Cephes routines: 1e-13 relative.
+    from scipy.special import ellipkm1
+
+    k, e = elliptic_ke_kernel(g)
+    assert k == pytest.approx(ellipkm1(g * g), rel=1e-13, abs=0)
+    assert e == pytest.approx(ellipe(1 - g * g), rel=1e-13, abs=0)
+
+
+@pytest.mark.parametrize("big_a, big_b", [(1.0, 1.0), (1.0, 1.0 + 1e-7), (1.087, 1.667), (5.0, 0.2), (1.0, 400.0), (3e3, 1.0)])
+def test_numba_kernel_matches_scipy_version(big_a, big_b):
+    # Bisection (kernel) vs brentq (scipy path): same equations, 1e-10 relative.
+    ref = hertz_contact(big_a, big_b, 3e4, E_STAR)
+    got = hertz_kernel(big_a, big_b, 3e4, E_STAR)
+    assert got == pytest.approx((ref.a, ref.b, ref.approach, ref.peak_pressure), rel=1e-10, abs=0)

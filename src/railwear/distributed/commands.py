@@ -1,0 +1,149 @@
+"""``railwear sweep`` (simulation sets on Dask) and ``railwear cosim`` (file-exchange coupling)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+cosim_app = typer.Typer(
+    name="cosim",
+    help="Couple the wear collector (vehicle) and the outer loop (driver) through files (paper sec. 4.2).",
+    no_args_is_help=True,
+)
+
+
+def _fail(message: str, code: int = 2) -> None:
+    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
+    raise typer.Exit(code=code)
+
+
+def _load_run_config(target: str):
+    from railwear.io.config import ConfigError, benchmark_config, load_config
+
+    try:
+        if target == "benchmark":
+            return benchmark_config()
+        if not Path(target).exists():
+            _fail(f"config file {target!r} not found (or say 'benchmark')")
+        return load_config(target)
+    except ConfigError as exc:
+        _fail(str(exc))
+
+
+@cosim_app.command("vehicle")
+def cosim_vehicle(
+    exchange: Path = typer.Option(..., "--exchange", help="exchange directory shared with the driver"),
+    idle_timeout: Optional[float] = typer.Option(None, "--idle-timeout", help="exit (code 3) after this many seconds without work"),
+    keep_serving: bool = typer.Option(False, "--keep-serving", help="after a run finishes, wait for the next one"),
+    throttle: float = typer.Option(0.0, "--throttle", help="pause [s] after each answer (to watch a slow partner)"),
+) -> None:
+    """Serve wear collections: answer every geometry file in DIR with a wear-intensity file."""
+    from railwear.distributed.file_exchange import CosimTimeout
+    from railwear.distributed.transport import serve_vehicle
+
+    if throttle < 0:
+        _fail(f"--throttle {throttle}: must be >= 0 s")
+    exchange.mkdir(parents=True, exist_ok=True)
+    try:
+        stats = serve_vehicle(exchange, idle_timeout=idle_timeout, keep_serving=keep_serving, throttle=throttle)
+    except CosimTimeout as exc:
+        _fail(str(exc), code=3)
+        return
+    typer.echo(f"answered {stats.answered} geometry files, rejected {stats.rejected}")
+
+
+@cosim_app.command("driver")
+def cosim_driver(
+    target: Optional[str] = typer.Argument(None, help="'benchmark' or a CONFIG.toml file (not with --resume)"),
+    exchange: Path = typer.Option(..., "--exchange", help="exchange directory shared with the vehicle"),
+    out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/cosim-<name>)"),
+    resume: Optional[Path] = typer.Option(None, "--resume", help="continue the co-simulation stored in this directory"),
+    timeout: float = typer.Option(600.0, "--timeout", help="seconds to wait for each wear-intensity file"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """Run the outer loop (geometry updating) with the wear collections made by the vehicle."""
+    import tomllib
+
+    from railwear.distributed.file_exchange import CosimTimeout
+    from railwear.distributed.transport import drive
+    from railwear.evolution.commands import _NullContext, _progress_bar
+    from railwear.evolution.driver import summary
+    from railwear.io.config import ConfigError, build_config
+    from railwear.io.results import ResultsStore
+
+    if timeout <= 0:
+        _fail(f"--timeout {timeout}: must be > 0 s")
+    if resume is not None:
+        if target is not None:
+            _fail("give either CONFIG or --resume DIR, not both")
+        store = ResultsStore(resume)
+        if not store.exists():
+            _fail(f"--resume {resume}: no run journal there to continue from")
+        try:
+            config = build_config(tomllib.loads(store.load().attrs["config_toml"]), source=str(store.run_file))
+        except ConfigError as exc:
+            _fail(str(exc))
+            return
+        out_dir = resume
+    elif target is None:
+        _fail("give 'benchmark' or a CONFIG.toml file (or --resume DIR)")
+        return
+    else:
+        config = _load_run_config(target)
+        out_dir = out or Path("runs") / f"cosim-{Path(target).stem}"
+    progress, update = _progress_bar(config.outer.final_time)
+    started = time.perf_counter()
+    try:
+        with progress if not quiet else _NullContext():
+            outcome, collector = drive(config, exchange, out_dir, resume=resume is not None, timeout=timeout,
+                                       progress=None if quiet else update)
+    except (FileExistsError, FileNotFoundError) as exc:
+        _fail(str(exc))
+        return
+    except CosimTimeout as exc:
+        _fail(f"{exc}; continue later with: railwear cosim driver --exchange {exchange} --resume {out_dir}", code=3)
+        return
+    figures = summary(outcome, wall_time=time.perf_counter() - started)
+    typer.echo(f"wrote {Path(out_dir) / 'results.nc'} and summary.json ({collector.next_exchange} exchanges)")
+    for key, value in figures.items():
+        typer.echo(f"  {key:24s} {value}")
+
+
+def sweep(
+    config_path: Path = typer.Argument(..., help="sweep file (TOML): [sweep], [base], [[case]] and/or [grid]"),
+    out: Path = typer.Option(..., "--out", help="output directory (sweep.nc, cases.json)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core); 0 = serial, no Dask"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """Run a set of independent cases on Dask and gather them into one Dataset (dimension 'case')."""
+    from railwear.distributed.sweep import SweepError, load_sweep, run_sweep, write_sweep
+
+    if workers is not None and workers < 0:
+        _fail(f"--workers {workers}: must be >= 0")
+    if scheduler is not None and workers is not None:
+        _fail("give --scheduler or --workers, not both")
+    try:
+        spec = load_sweep(config_path)
+    except SweepError as exc:
+        _fail(str(exc))
+        return
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    outcome = run_sweep(spec, scheduler=scheduler, workers=workers, progress=not quiet)
+    paths = write_sweep(outcome, out)
+    failed = [c for c in outcome.cases if c.error]
+    typer.echo(f"{len(outcome.cases) - len(failed)} of {len(outcome.cases)} cases finished in "
+               f"{outcome.wall_time:.1f} s; wrote {', '.join(str(p) for p in paths)}")
+    for case in failed:
+        typer.secho(f"  case {case.index} ({case.label}) failed: {case.error}", fg=typer.colors.RED, err=True)
+    if failed:
+        raise typer.Exit(code=1)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sweep")(sweep)
+    app.add_typer(cosim_app, name="cosim")

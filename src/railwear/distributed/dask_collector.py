@@ -1,0 +1,88 @@
+"""A wear collector that runs on a named Dask worker (paper sec. 4.2, Dask transport).
+
+The model stays where it is installed: start a worker there, e.g.
+``dask worker tcp://SCHEDULER:8786 --name vehicle --resources vehicle=1``, and pin the
+collections to it by name (``worker="vehicle"``) or by resource (``resources={"vehicle": 1}``).
+
+Each collection is one task that carries the surface and the state to start from and
+returns the CollectionResult (with the state after), so the worker holds nothing but a
+cache of built collectors: a task lost with its worker is simply run again, with the same
+key (it is pure), on the restarted worker.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+
+import numpy as np
+
+from railwear.wear.collection import CollectionResult, DynamicState
+
+_COLLECTORS: dict[str, object] = {}  # worker-side cache: config hash -> LocalCollector
+
+
+def _config_key(config_toml: str) -> str:
+    return hashlib.sha256(config_toml.encode()).hexdigest()[:16]
+
+
+def remote_collect(config_toml: str, values: np.ndarray, y: np.ndarray, t: float, step: float) -> CollectionResult:
+    """One wear collection, run on the worker (builds and caches the collector once)."""
+    key = _config_key(config_toml)
+    collector = _COLLECTORS.get(key)
+    if collector is None:
+        from railwear.evolution.driver import build_simulation
+        from railwear.io.config import build_config
+
+        collector = build_simulation(build_config(tomllib.loads(config_toml), source="Dask collector task")).collector
+        _COLLECTORS[key] = collector
+    collector.restore(DynamicState(y, t, step))
+    return collector.collect(values)
+
+
+class DaskCollector:
+    """SurfaceCollector whose collections run as tasks on one chosen Dask worker.
+
+    client: a ``distributed.Client``; config_toml: the run config (``RunConfig.to_toml()``);
+    state: the DynamicState to start from; worker: a worker name or address; resources:
+    e.g. {"vehicle": 1}; timeout [s] per collection (None: wait as long as it takes).
+    """
+
+    def __init__(self, client, config_toml: str, state: DynamicState, *, worker: str | None = None,
+                 resources: dict | None = None, timeout: float | None = None):
+        if worker is None and not resources:
+            raise ValueError("DaskCollector: name the worker (worker=...) or the resources (resources=...) to run on")
+        self.client = client
+        self.config_toml = config_toml
+        self._state = state.copy()
+        self.worker = worker
+        self.resources = resources
+        self.timeout = timeout
+        self.calls = 0
+        self.config_key = _config_key(config_toml)
+
+    @property
+    def state(self) -> DynamicState:
+        return self._state.copy()
+
+    def restore(self, state: DynamicState) -> None:
+        self._state = state.copy()
+
+    def collect(self, values: np.ndarray) -> CollectionResult:
+        from dask.base import tokenize
+
+        values = np.asarray(values, dtype=np.float64)
+        s = self._state
+        key = f"railwear-collect-{self.config_key}-{tokenize(values, s.y, s.t, s.step)}"
+        future = self.client.submit(
+            remote_collect, self.config_toml, values, s.y, s.t, s.step,
+            key=key, workers=[self.worker] if self.worker is not None else None,
+            resources=self.resources, allow_other_workers=False, pure=True,
+        )
+        try:
+            result = future.result(timeout=self.timeout)
+        finally:
+            future.release()
+        self._state = result.state.copy()
+        self.calls += 1
+        return result

@@ -1,0 +1,472 @@
+"""The file-exchange co-simulation protocol, version 1 (paper sec. 4.2; docs/cosim-protocol.md).
+
+Two programs share an exchange directory. The *driver* (geometry updater, outer loop)
+writes ``run.txt`` once (run id, grid size, the run config as TOML) and, for every wear
+collection k = 0, 1, 2, ..., a geometry file ``geometry_<k>.txt`` (nodal radii [m] and the
+fast-time state to start from). The *vehicle* (wear collector) answers each with a
+wear-intensity file ``wear_<k>.txt`` (P_bar [W] per node and the state after the
+collection). When the run ends the driver writes ``finished.txt``.
+
+Every file is ASCII: a magic line with the protocol version, ``key: value`` header lines
+(kind, run id, step, grid size, units, body line count, SHA-256 of the body), a ``---``
+line, and the body. Floats are written with ``repr`` (shortest round-trip form), so
+values cross the protocol bit for bit. Writers write ``<name>.tmp`` and rename it
+atomically; readers still check the line count and the checksum (a file synced by
+another tool may arrive partially), the run id (a stale file from another run) and the
+step and grid size (a file that does not answer the question asked).
+
+Because the geometry file carries the state to start from and the wear file the state
+after, the vehicle holds no state: either side can be killed and restarted, and the loop
+continues at the last complete exchange.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+PROTOCOL = "RAILWEAR-COSIM"
+VERSION = 1
+MAGIC = f"{PROTOCOL} {VERSION}"
+SEPARATOR = "---"
+RUN_FILE = "run.txt"
+FINISHED_FILE = "finished.txt"
+STATE_UNITS = "SI (disk: q1 m, q2 m, q3 rad, dq1 m/s, dq2 m/s, dq3 rad/s)"
+
+_NAME = re.compile(r"^(geometry|wear)_(\d{6,})\.txt$")
+
+
+class ProtocolError(ValueError):
+    """A protocol file is incomplete, corrupt, stale or answers another question."""
+
+
+class CosimTimeout(TimeoutError):
+    """The partner did not deliver the awaited file in time."""
+
+
+def geometry_name(step: int) -> str:
+    return f"geometry_{step:06d}.txt"
+
+
+def wear_name(step: int) -> str:
+    return f"wear_{step:06d}.txt"
+
+
+def parse_name(name: str) -> tuple[str, int] | None:
+    """('geometry' | 'wear', step) for a protocol file name, else None."""
+    match = _NAME.match(name)
+    return (match.group(1), int(match.group(2))) if match else None
+
+
+# ---------------------------------------------------------------------------------------
+# Encoding and decoding of one file
+
+
+def fmt(value: float) -> str:
+    """A float as its shortest round-trip text (repr); 'nan', 'inf', '-inf' allowed."""
+    return repr(float(value))
+
+
+def _ascii_line(text: str) -> str:
+    """A header value: one line of printable ASCII."""
+    cleaned = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in str(text).replace("\n", " "))
+    return cleaned.strip()
+
+
+def checksum(body: str) -> str:
+    return "sha256:" + hashlib.sha256(body.encode("ascii")).hexdigest()
+
+
+@dataclass
+class Message:
+    """One decoded protocol file: header fields (strings) and body lines."""
+
+    header: dict[str, str]
+    body: list[str]
+    checksum: str = ""
+
+    def get(self, key: str, source: str) -> str:
+        try:
+            return self.header[key]
+        except KeyError:
+            raise ProtocolError(f"{source}: header has no '{key}' line") from None
+
+    def integer(self, key: str, source: str) -> int:
+        text = self.get(key, source)
+        try:
+            return int(text)
+        except ValueError:
+            raise ProtocolError(f"{source}: header '{key}' is {text!r}, not an integer") from None
+
+    def number(self, key: str, source: str) -> float:
+        text = self.get(key, source)
+        try:
+            return float(text)
+        except ValueError:
+            raise ProtocolError(f"{source}: header '{key}' is {text!r}, not a number") from None
+
+    def numbers(self, key: str, source: str) -> np.ndarray:
+        text = self.get(key, source)
+        try:
+            return np.array([float(part) for part in text.split()], dtype=np.float64)
+        except ValueError:
+            raise ProtocolError(f"{source}: header '{key}' is {text!r}, not a list of numbers") from None
+
+
+def encode(header: dict[str, object], body_lines: list[str]) -> str:
+    """The text of a protocol file: magic, header (+ line count, checksum), separator, body."""
+    body = "".join(line + "\n" for line in body_lines)
+    lines = [MAGIC]
+    for key, value in header.items():
+        lines.append(f"{key}: {_ascii_line(value)}")
+    lines.append(f"body_lines: {len(body_lines)}")
+    lines.append(f"checksum: {checksum(body)}")
+    lines.append(SEPARATOR)
+    return "\n".join(lines) + "\n" + body
+
+
+def decode(text: str, source: str) -> Message:
+    """Parse and verify a protocol file (version, completeness, checksum); raise ProtocolError."""
+    if not text:
+        raise ProtocolError(f"{source}: empty file (partial or still being written)")
+    marker = "\n" + SEPARATOR + "\n"
+    head, found, body = text.partition(marker)
+    if not found:
+        raise ProtocolError(f"{source}: no '{SEPARATOR}' line after the header (truncated file)")
+    head_lines = head.split("\n")
+    if head_lines[0] != MAGIC:
+        first = head_lines[0][:40]
+        if first.startswith(PROTOCOL):
+            raise ProtocolError(f"{source}: protocol version {first!r}, this program speaks {MAGIC!r}")
+        raise ProtocolError(f"{source}: first line {first!r} is not {MAGIC!r} (not a protocol file)")
+    header: dict[str, str] = {}
+    for number, line in enumerate(head_lines[1:], start=2):
+        key, colon, value = line.partition(":")
+        if not colon or not key.strip():
+            raise ProtocolError(f"{source}: header line {number} {line[:60]!r} is not 'key: value'")
+        header[key.strip()] = value.strip()
+    message = Message(header, [], header.get("checksum", ""))
+    expected_lines = message.integer("body_lines", source)
+    if body and not body.endswith("\n"):
+        raise ProtocolError(f"{source}: body does not end with a newline (truncated file)")
+    lines = body.split("\n")[:-1] if body else []
+    if len(lines) != expected_lines:
+        raise ProtocolError(
+            f"{source}: body has {len(lines)} lines, header says {expected_lines} (truncated or partial file)"
+        )
+    actual = checksum(body)
+    if actual != message.get("checksum", source):
+        raise ProtocolError(f"{source}: checksum {actual} does not match the header's {message.checksum} (corrupt file)")
+    message.body = lines
+    return message
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` under a temporary name in the same directory, then rename (atomic)."""
+    temporary = path.with_name(path.name + f".{os.getpid()}.tmp")
+    # No fsync: the rename is atomic for a killed process (what the protocol guards
+    # against); after an OS crash the readers' checksum still rejects a damaged file.
+    with open(temporary, "w", encoding="ascii", newline="\n") as handle:
+        handle.write(text)
+    os.replace(temporary, path)
+
+
+def header_value(text: str, key: str) -> str:
+    """One header value of an encoded file, without parsing the body."""
+    head = text.partition("\n" + SEPARATOR + "\n")[0]
+    for line in head.split("\n"):
+        name, colon, value = line.partition(":")
+        if colon and name.strip() == key:
+            return value.strip()
+    raise ProtocolError(f"header has no '{key}' line")
+
+
+def read_text(path: Path) -> str | None:
+    try:
+        return path.read_text(encoding="ascii")
+    except FileNotFoundError:
+        return None
+    except UnicodeDecodeError as exc:
+        raise ProtocolError(f"{path.name}: not ASCII ({exc.reason} at byte {exc.start})") from None
+
+
+# ---------------------------------------------------------------------------------------
+# Body sections: "@name rows cols units", then rows lines of cols floats
+
+
+def section_lines(name: str, array: np.ndarray, units: str) -> list[str]:
+    array = np.asarray(array, dtype=np.float64)
+    if array.ndim == 1:
+        table = array.reshape(-1, 1)
+    else:
+        table = array.reshape(array.shape[0], int(np.prod(array.shape[1:])))
+    rows, cols = table.shape
+    lines = [f"@{name} {rows} {cols} {units}"]
+    # tolist() gives Python floats, whose repr is the shortest text that reads back exactly.
+    lines.extend(" ".join(map(repr, row)) for row in table.tolist())
+    return lines
+
+
+def read_sections(lines: list[str], source: str) -> dict[str, np.ndarray]:
+    """Sections of a body as arrays (rows x cols; a one-column section as a vector)."""
+    sections: dict[str, np.ndarray] = {}
+    index = 0
+    while index < len(lines):
+        line = lines[index]
+        if not line.startswith("@"):
+            raise ProtocolError(f"{source}: body line {index + 1} {line[:40]!r} should start a section '@name rows cols'")
+        parts = line[1:].split()
+        try:
+            name, rows, cols = parts[0], int(parts[1]), int(parts[2])
+        except (IndexError, ValueError):
+            raise ProtocolError(f"{source}: section line {line[:60]!r} is not '@name rows cols [units]'") from None
+        block = lines[index + 1 : index + 1 + rows]
+        if len(block) != rows:
+            raise ProtocolError(f"{source}: section {name} promises {rows} rows, has {len(block)}")
+        try:
+            values = [list(map(float, row.split())) for row in block]
+        except ValueError:
+            raise ProtocolError(f"{source}: section {name} has a row that is not {cols} numbers") from None
+        if any(len(row) != cols for row in values):
+            raise ProtocolError(f"{source}: section {name} has a row without {cols} values (header)")
+        table = np.array(values, dtype=np.float64).reshape(rows, cols)
+        sections[name] = table[:, 0].copy() if cols == 1 else table.reshape(rows, cols)
+        index += 1 + rows
+    return sections
+
+
+# ---------------------------------------------------------------------------------------
+# The three kinds of file
+
+
+@dataclass
+class RunInfo:
+    run_id: str
+    nodes: int
+    config_toml: str
+    producer: str = ""
+
+
+def encode_run(info: RunInfo) -> str:
+    header = {"kind": "run", "run_id": info.run_id, "nodes": info.nodes, "producer": info.producer,
+              "units": "config values SI as in railwear's RunConfig"}
+    return encode(header, info.config_toml.rstrip("\n").split("\n"))
+
+
+def decode_run(text: str, source: str = RUN_FILE) -> RunInfo:
+    message = decode(text, source)
+    _expect_kind(message, "run", source)
+    return RunInfo(message.get("run_id", source), message.integer("nodes", source), "\n".join(message.body) + "\n",
+                   message.header.get("producer", ""))
+
+
+@dataclass
+class GeometryRequest:
+    """What the driver asks: collect on these nodal radii [m], starting from this state."""
+
+    run_id: str
+    step: int
+    values: np.ndarray
+    state_y: np.ndarray
+    state_t: float
+    state_step: float
+    checksum: str = ""
+
+
+def encode_geometry(request: GeometryRequest) -> str:
+    header = {
+        "kind": "geometry",
+        "run_id": request.run_id,
+        "step": request.step,
+        "nodes": request.values.size,
+        "units": f"radius m; state {STATE_UNITS}; state_time s; state_step s",
+        "state": " ".join(fmt(v) for v in request.state_y),
+        "state_time": fmt(request.state_t),
+        "state_step": fmt(request.state_step),
+    }
+    return encode(header, section_lines("radius", request.values, "m"))
+
+
+def decode_geometry(text: str, source: str) -> GeometryRequest:
+    message = decode(text, source)
+    _expect_kind(message, "geometry", source)
+    nodes = message.integer("nodes", source)
+    values = read_sections(message.body, source).get("radius")
+    if values is None or values.shape != (nodes,):
+        raise ProtocolError(f"{source}: radius section must hold {nodes} values (header 'nodes')")
+    return GeometryRequest(
+        run_id=message.get("run_id", source),
+        step=message.integer("step", source),
+        values=values,
+        state_y=message.numbers("state", source),
+        state_t=message.number("state_time", source),
+        state_step=message.number("state_step", source),
+        checksum=message.checksum,
+    )
+
+
+@dataclass
+class WearAnswer:
+    """What the vehicle answers: P_bar [W] per node, diagnostics and the state after.
+
+    ``sections`` may hold the optional records ``checks`` (k x 2: window [s], change),
+    ``running_means`` (k x n [W]) and ``trace`` (m x 3: t [s], displacement, velocity).
+    """
+
+    run_id: str
+    step: int
+    geometry_checksum: str
+    mean_power_density: np.ndarray
+    scalars: dict[str, float]
+    state_y: np.ndarray
+    state_t: float
+    state_step: float
+    message: str = ""
+    producer: str = ""
+    sections: dict[str, np.ndarray] = field(default_factory=dict)
+    compute_time: float = float("nan")
+
+
+WEAR_SCALARS = {
+    # name: (kind, units)
+    "window": (float, "s"),
+    "revolutions": (int, "1"),
+    "converged": (int, "1 (0/1)"),
+    "lift_off": (int, "1 (0/1)"),
+    "mean_power": (float, "W"),
+    "min_normal_force": (float, "N"),
+    "max_normal_force": (float, "N"),
+    "final_change": (float, "1"),
+    "speed": (float, "m/s"),
+}
+REQUIRED_SCALARS = ("window", "converged", "lift_off")
+
+
+def encode_wear(answer: WearAnswer) -> str:
+    header: dict[str, object] = {
+        "kind": "wear",
+        "run_id": answer.run_id,
+        "step": answer.step,
+        "nodes": answer.mean_power_density.size,
+        "geometry_checksum": answer.geometry_checksum,
+        "producer": answer.producer,
+        "units": "mean_power_density W; "
+        + "; ".join(f"{k} {u}" for k, (_, u) in WEAR_SCALARS.items())
+        + f"; state {STATE_UNITS}",
+    }
+    for name, (kind, _) in WEAR_SCALARS.items():
+        if name in answer.scalars:
+            value = answer.scalars[name]
+            header[name] = str(int(value)) if kind is int else fmt(value)
+    header["state"] = " ".join(fmt(v) for v in answer.state_y)
+    header["state_time"] = fmt(answer.state_t)
+    header["state_step"] = fmt(answer.state_step)
+    header["message"] = answer.message
+    header["compute_time"] = fmt(answer.compute_time)
+    body = section_lines("mean_power_density", answer.mean_power_density, "W")
+    units = {"checks": "s,1", "running_means": "W", "trace": "s,model,model"}
+    for name, array in answer.sections.items():
+        body += section_lines(name, array, units.get(name, "-"))
+    return encode(header, body)
+
+
+def decode_wear(text: str, source: str) -> WearAnswer:
+    message = decode(text, source)
+    _expect_kind(message, "wear", source)
+    nodes = message.integer("nodes", source)
+    sections = read_sections(message.body, source)
+    power = sections.pop("mean_power_density", None)
+    if power is None or power.shape != (nodes,):
+        raise ProtocolError(f"{source}: mean_power_density section must hold {nodes} values (header 'nodes')")
+    scalars: dict[str, float] = {}
+    for name, (kind, _) in WEAR_SCALARS.items():
+        if name in message.header:
+            scalars[name] = float(message.integer(name, source) if kind is int else message.number(name, source))
+        elif name in REQUIRED_SCALARS:
+            raise ProtocolError(f"{source}: header has no '{name}' line")
+    return WearAnswer(
+        run_id=message.get("run_id", source),
+        step=message.integer("step", source),
+        geometry_checksum=message.get("geometry_checksum", source),
+        mean_power_density=power,
+        scalars=scalars,
+        state_y=message.numbers("state", source),
+        state_t=message.number("state_time", source),
+        state_step=message.number("state_step", source),
+        message=message.header.get("message", ""),
+        producer=message.header.get("producer", ""),
+        sections=sections,
+        compute_time=message.number("compute_time", source) if "compute_time" in message.header else float("nan"),
+    )
+
+
+def encode_finished(run_id: str, exchanges: int, life: float) -> str:
+    return encode({"kind": "finished", "run_id": run_id, "exchanges": exchanges, "life": fmt(life)}, [])
+
+
+def decode_finished(text: str, source: str = FINISHED_FILE) -> str:
+    message = decode(text, source)
+    _expect_kind(message, "finished", source)
+    return message.get("run_id", source)
+
+
+def _expect_kind(message: Message, kind: str, source: str) -> None:
+    actual = message.get("kind", source)
+    if actual != kind:
+        raise ProtocolError(f"{source}: kind is {actual!r}, expected {kind!r}")
+
+
+# ---------------------------------------------------------------------------------------
+# Waiting for a file
+
+
+def wait_for(
+    path: Path,
+    accept: Callable[[str], object],
+    *,
+    timeout: float,
+    poll: float = 0.001,
+    max_poll: float = 0.01,
+    on_reject: Callable[[str], None] | None = None,
+    describe: str = "",
+):
+    """Poll ``path`` until ``accept(text)`` returns without ProtocolError; return its value.
+
+    A rejected file (truncated, stale, ...) is reported once per version (size and mtime)
+    through ``on_reject`` and waited for again. The poll interval starts at ``poll`` [s]
+    and doubles up to ``max_poll``; after ``timeout`` [s] raise CosimTimeout.
+    """
+    deadline = time.monotonic() + timeout
+    interval = poll
+    last_rejected = None
+    while True:
+        try:
+            stat = path.stat()
+        except FileNotFoundError:
+            stat = None
+        if stat is not None:
+            version = (stat.st_size, stat.st_mtime_ns, stat.st_ino)
+            if version != last_rejected:
+                text = read_text(path)
+                if text is not None:
+                    try:
+                        return accept(text)
+                    except ProtocolError as exc:
+                        last_rejected = version
+                        if on_reject:
+                            on_reject(f"rejected {path.name}: {exc}; waiting for a valid one")
+        if time.monotonic() > deadline:
+            raise CosimTimeout(
+                f"no valid {path.name} in {path.parent} after {timeout:g} s{describe}; "
+                f"is the partner running (railwear cosim vehicle --exchange {path.parent})?"
+            )
+        time.sleep(interval)
+        interval = min(max_poll, interval * 2.0)
+

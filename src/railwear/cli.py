@@ -22,6 +22,7 @@ app = typer.Typer(
 _COMMAND_MODULES = [
     "railwear.evolution.commands",  # run, plot
     "railwear.contact.commands",  # creep, creep-figures
+    "railwear.distributed.commands",  # sweep, cosim vehicle/driver
     "railwear.geometry.commands",  # geometry, conicity, geometry-figures
 ]
 

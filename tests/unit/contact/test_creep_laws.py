@@ -167,7 +167,7 @@ def polach_reference(xi, eta, phi, mu0, speed, k_a=1.0, k_s=1.0, ratio=1.0, deca
 @pytest.mark.parametrize("creep", [(1e-3, 0, 0), (2e-3, -1e-3, 0.0), (1e-3, 1e-3, 0.5), (0, 0, 3.0), (0.05, 0.01, -1.0)])
 @pytest.mark.parametrize("params", [(1.0, 1.0, 1.0, 0.0), (1.0, 0.4, 0.4, 0.6), (0.3, 0.1, 0.4, 0.2)])
 def test_polach_kernel_matches_reference(creep, params):
-    got = polach_kernel(*creep, N, A, B, MU, G, NU, 25.0, *params)
+    got = polach_kernel(*map(float, creep), N, A, B, MU, G, NU, 25.0, *params)  # floats: one compiled signature
     ref = polach_reference(*creep, MU, 25.0, *params)
     assert got[:2] == pytest.approx(ref, rel=1e-12, abs=1e-9)
 

@@ -108,6 +108,8 @@ def run(
     except ConfigError as exc:
         _fail(str(exc))
         return
+    if resume is None and ResultsStore(out_dir).exists():
+        _fail(f"{out_dir} already holds a run; continue it with --resume {out_dir} or choose another --out")
     figures = _execute(config, Path(out_dir), resume is not None, quiet)
     typer.echo(f"wrote {Path(out_dir) / 'results.nc'} and summary.json")
     for key, value in figures.items():

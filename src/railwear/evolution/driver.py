@@ -143,6 +143,7 @@ class Driver:
             dynamic_y=simulation.collector.state.y,
             dynamic_t=simulation.collector.state.t,
             dynamic_step=simulation.collector.state.step,
+            dynamic_level=simulation.collector.state.surface_level,
         )
 
     @classmethod
@@ -156,7 +157,8 @@ class Driver:
         driver.first_running_means = stored.first_running_means
         driver.checkpoint = stored.checkpoint
         simulation.collector.restore(
-            DynamicState(stored.checkpoint.dynamic_y, stored.checkpoint.dynamic_t, stored.checkpoint.dynamic_step)
+            DynamicState(stored.checkpoint.dynamic_y, stored.checkpoint.dynamic_t, stored.checkpoint.dynamic_step,
+                         stored.checkpoint.dynamic_level)
         )
         return driver
 
@@ -202,7 +204,7 @@ class Driver:
     def _save(self, values, slow_time, outer_step, finished=False, life=math.nan):
         state = self.sim.collector.state
         self.checkpoint = Checkpoint(np.array(values), slow_time, outer_step, state.y, state.t, state.step,
-                                     finished, life)
+                                     state.surface_level, finished, life)
         if self.store is None:
             return
         if self.journaled == 0:

@@ -105,6 +105,7 @@ def advance(
         float(settings.rtol),
         atol,
         int(settings.max_steps),
+        float(model.max_step_hint),
         energy_bins_arg,
         collect,
         trace_arg,

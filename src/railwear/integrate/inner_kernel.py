@@ -52,7 +52,8 @@ N_DIAGNOSTICS = 6
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-ANGLE_TOLERANCE = 1e-9  # rad: how close a chunk ends to its target contact angle
+ANGLE_TOLERANCE = 1e-10  # rad: how close a chunk ends to its target contact angle
+MAX_LANDING_ATTEMPTS = 6
 
 
 def new_diagnostics() -> np.ndarray:
@@ -83,6 +84,7 @@ def integrate_chunk(
     rtol,
     atol,
     max_steps,
+    h_max,
     energy_bins,
     collect,
     trace,
@@ -95,6 +97,8 @@ def integrate_chunk(
 
     tab_*: Butcher tableau; h: first trial step [s] (<= 0 picks one); t_stop [s];
     target_angle [rad] (unwrapped contact angle, np.inf for none); rtol; atol (array);
+    h_max [s]: largest step (keeps explicit RK inside its stability region on lightly
+    damped modes, where the error estimate alone lets a spurious oscillation grow);
     energy_bins [J] accumulate when ``collect``; trace (capacity x 3) receives
     (t, y[trace_displacement], y[trace_velocity]) at accepted steps.
     """
@@ -112,8 +116,11 @@ def integrate_chunk(
     diagnostics[D_EVALUATIONS] += 1
     if h <= 0.0:
         h = 1e-5
+    if h > h_max:
+        h = h_max
     steps = 0
     closing_in = False  # the current step was shortened to land on the target angle
+    landing_attempts = 0
     h_natural = h  # the step the error control wants, before shortening for a target
     while True:
         if t >= t_stop:
@@ -185,7 +192,7 @@ def integrate_chunk(
         angle1 = aux_new[AUX_CONTACT_ANGLE]
         reached = False
         if angle1 >= target_angle:
-            if angle1 - target_angle <= ANGLE_TOLERANCE or closing_in:
+            if angle1 - target_angle <= ANGLE_TOLERANCE or landing_attempts >= MAX_LANDING_ATTEMPTS:
                 reached = True
             else:
                 theta = crossing_fraction(
@@ -197,8 +204,10 @@ def integrate_chunk(
                 )
                 if not closing_in:
                     h_natural = h
+                # Each retry interpolates over a shorter step, so the landing error shrinks fast.
                 h *= max(theta, 1e-6)
                 closing_in = True
+                landing_attempts += 1
                 continue
         # Accept the step.
         energy = 0.0
@@ -245,11 +254,12 @@ def integrate_chunk(
         h_used = h
         if adaptive:
             factor = MAX_FACTOR if error_norm == 0.0 else SAFETY * error_norm**exponent
-            h = h_used * min(MAX_FACTOR, max(MIN_FACTOR, factor))
+            h = min(h_max, h_used * min(MAX_FACTOR, max(MIN_FACTOR, factor)))
         if closing_in or final_time_step:
             # A step shortened to land on a target says nothing about the next step's size.
             h = max(h, h_natural) if adaptive else h_natural
         closing_in = False
+        landing_attempts = 0
         if min_normal <= 0.0:
             return t, h, LIFT_OFF, trace_count
         if reached:

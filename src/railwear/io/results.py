@@ -64,6 +64,7 @@ class Checkpoint:
     dynamic_y: np.ndarray
     dynamic_t: float
     dynamic_step: float
+    dynamic_level: float = math.nan
     finished: bool = False
     life: float = math.nan
 
@@ -114,6 +115,7 @@ def build_dataset(run: StoredRun, angles: np.ndarray) -> xr.Dataset:
         next_outer_step=cp.outer_step,
         dynamic_time=cp.dynamic_t,
         dynamic_step=cp.dynamic_step,
+        dynamic_level=cp.dynamic_level,
         finished=int(cp.finished),
         life=cp.life,
     )
@@ -163,7 +165,7 @@ class ResultsStore:
         payload = {f"row_{k}": np.asarray(v) for k, v in row.items()}
         for name in ("values", "dynamic_y"):
             payload[f"cp_{name}"] = np.asarray(getattr(checkpoint, name))
-        for name in ("slow_time", "outer_step", "dynamic_t", "dynamic_step", "finished", "life"):
+        for name in ("slow_time", "outer_step", "dynamic_t", "dynamic_step", "dynamic_level", "finished", "life"):
             payload[f"cp_{name}"] = np.asarray(float(getattr(checkpoint, name)))
         if first_running_means is not None:
             payload["first_running_means"] = np.asarray(first_running_means)
@@ -198,6 +200,7 @@ class ResultsStore:
                     dynamic_y=data["cp_dynamic_y"].copy(),
                     dynamic_t=float(data["cp_dynamic_t"]),
                     dynamic_step=float(data["cp_dynamic_step"]),
+                    dynamic_level=float(data["cp_dynamic_level"]),
                     finished=bool(data["cp_finished"]),
                     life=float(data["cp_life"]),
                 )

@@ -16,8 +16,13 @@ Subclass contract (``DynamicalModel``)
   (positions that never enter the forces may be loose).
 - ``rebase_state(y)``: the same physical state with cyclic coordinates shifted to small
   values (called between integration chunks so relative tolerances stay meaningful).
+- ``max_step_hint``: the largest inner step [s] the model tolerates (about 1/8 of its
+  shortest eigenperiod), inf for none.
 - ``phase_portrait``: indices (displacement, velocity) for the phase-portrait trace.
 - ``forward_speed(y)``: the vehicle's forward speed [m/s] in state y (for reports).
+- ``follow_surface(y, old_level, new_level)``: the state moved quasi-statically with a
+  change of the surface's mean level [m] (an outer step lowers the surface at once;
+  without this the jump would kick off an artificial free vibration). Default: unchanged.
 
 Aux layout written by every kernel (``N_AUX`` entries)
 ------------------------------------------------------
@@ -68,7 +73,14 @@ class DynamicalModel(ABC):
     def absolute_tolerance_scale(self) -> np.ndarray:
         return np.ones(self.n_state)
 
+    @property
+    def max_step_hint(self) -> float:
+        return float("inf")
+
     def rebase_state(self, y: np.ndarray) -> np.ndarray:
+        return y
+
+    def follow_surface(self, y: np.ndarray, old_level: float, new_level: float) -> np.ndarray:
         return y
 
     @abstractmethod

@@ -122,11 +122,21 @@ class DiskModel(DynamicalModel):
         """
         p = self.parameters
         radius = self.characteristic_radius
-        penetration = (p.static_normal_force / p.contact_stiffness) ** (2.0 / 3.0)
-        vertical_stiffness = 1.5 * p.contact_stiffness * math.sqrt(penetration)
-        omega = math.sqrt(vertical_stiffness / p.mass)
+        omega = self.vertical_eigenfrequency
         speed = math.sqrt(-p.moment / (radius * p.drag))
         return np.array([1e6, radius, 2.0 * math.pi, speed, omega * radius, speed / radius])
+
+    @property
+    def vertical_eigenfrequency(self) -> float:
+        """Angular frequency [rad/s] of the linearised vertical contact mode."""
+        p = self.parameters
+        penetration = (p.static_normal_force / p.contact_stiffness) ** (2.0 / 3.0)
+        return math.sqrt(1.5 * p.contact_stiffness * math.sqrt(penetration) / p.mass)
+
+    @property
+    def max_step_hint(self) -> float:
+        # An eighth of the vertical period (12 ms for the benchmark).
+        return 2.0 * math.pi / self.vertical_eigenfrequency / 8.0
 
     def rebase_state(self, y: np.ndarray) -> np.ndarray:
         # q1 is cyclic (forces do not depend on it); q3 only through tau = -q3 mod 2 pi.
@@ -134,6 +144,14 @@ class DiskModel(DynamicalModel):
         rebased[0] = 0.0
         rebased[2] = -((-rebased[2]) % (2.0 * math.pi))
         return rebased
+
+    def follow_surface(self, y: np.ndarray, old_level: float, new_level: float) -> np.ndarray:
+        # The centre sinks with the mean radius (the static penetration is kept) and the
+        # spin rate scales so the rolling speed omega * r is kept.
+        moved = np.array(y, dtype=np.float64)
+        moved[1] += new_level - old_level
+        moved[5] *= old_level / new_level
+        return moved
 
     def forward_speed(self, y: np.ndarray) -> float:
         return float(y[3])

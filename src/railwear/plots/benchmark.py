@@ -24,18 +24,24 @@ def _nearest_rows(slow_time: np.ndarray, times) -> list[int]:
 
 
 def radius_change_map(ds, path: Path) -> Path:
-    """Radius change [um] vs angle and slow time (paper Fig. 13)."""
+    """Out-of-round radius r - mean(r) [um] vs angle and slow time (paper Fig. 13).
+
+    The uniform part of the wear (the mean radius loss) is removed so the pattern shows;
+    the mean loss at the last row is given in the title.
+    """
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    change = ds["radius_change"].values * 1e6
+    radius = ds["radius"].values
+    change = (radius - radius.mean(axis=1, keepdims=True)) * 1e6
+    mean_loss = (radius[-1].mean() - radius[0].mean()) * 1e6
     limit = np.nanmax(np.abs(change))
     mesh = ax.pcolormesh(
         np.degrees(ds["angle"].values), ds["slow_time"].values, change,
         shading="nearest", cmap="RdBu_r", vmin=-limit, vmax=limit,
     )
-    fig.colorbar(mesh, ax=ax, label="radius change r(tau, T) - r(tau, 0) [um]")
+    fig.colorbar(mesh, ax=ax, label="out-of-round radius r - mean(r) [um]")
     ax.set_xlabel("surface angle tau [deg]")
     ax.set_ylabel("slow time T [1e6 s]")
-    ax.set_title(_title(ds, "radius change"))
+    ax.set_title(_title(ds, f"radius deviation (mean radius change {mean_loss:.0f} um)"))
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

@@ -44,10 +44,10 @@ def _checked_values(values, source: str) -> np.ndarray:
         raise SurfaceError(f"{source}: need at least {MIN_NODES} nodes, got {array.shape[0]}")
     bad = np.flatnonzero(~np.isfinite(array))
     if bad.size:
-        raise SurfaceError(f"{source}: radius at node {bad[0]} is {array[bad[0]]!r} (not finite)")
+        raise SurfaceError(f"{source}: radius at node {bad[0]} is {float(array[bad[0]])!r} (not finite)")
     if np.any(array <= 0.0):
         first = int(np.flatnonzero(array <= 0.0)[0])
-        raise SurfaceError(f"{source}: radius at node {first} is {array[first]!r} m (must be > 0)")
+        raise SurfaceError(f"{source}: radius at node {first} is {float(array[first])!r} m (must be > 0)")
     return array
 
 

@@ -64,14 +64,21 @@ class CollectionSettings:
 
 @dataclass
 class DynamicState:
-    """The fast-time state carried from one collection to the next."""
+    """The fast-time state carried from one collection to the next.
+
+    y: model state; t: fast time [s]; step: next inner step [s]; surface_level: mean
+    radius [m] of the surface y was last integrated on (NaN: none yet), so the next
+    collection can move y with the surface's mean level (``model.follow_surface``).
+    """
 
     y: np.ndarray
     t: float = 0.0
     step: float = 1e-4
+    surface_level: float = math.nan
 
     def copy(self) -> "DynamicState":
-        return DynamicState(np.array(self.y, dtype=np.float64), float(self.t), float(self.step))
+        return DynamicState(np.array(self.y, dtype=np.float64), float(self.t), float(self.step),
+                            float(self.surface_level))
 
 
 @dataclass
@@ -128,7 +135,10 @@ class WearCollector:
     def collect(self, surface, state: DynamicState) -> CollectionResult:
         s = self.settings
         n = surface.n_nodes
+        level = float(np.mean(surface.values))
         y = self.model.rebase_state(state.y)
+        if math.isfinite(state.surface_level):
+            y = self.model.follow_surface(y, state.surface_level, level)
         t, step = float(state.t), float(state.step)
         diagnostics = inner_kernel.new_diagnostics()
         lift_off = False
@@ -222,6 +232,6 @@ class WearCollector:
             checks_change=np.array(checks_change),
             running_means=np.array(running_means).reshape(-1, n),
             trace=trace[:trace_count].copy(),
-            state=DynamicState(y, t, step),
+            state=DynamicState(y, t, step, level),
             message=message,
         )

@@ -1,0 +1,61 @@
+"""Outer schemes on speed laws with known solutions."""
+
+import math
+
+import numpy as np
+import pytest
+
+from railwear.integrate.outer import AdaptiveHeun, ExplicitEuler, Heun, make_scheme
+
+
+def decay_rate(values):
+    # du/dT = -u (per node): u(T) = u0 exp(-T).
+    return -values, None
+
+
+def integrate(scheme, dT, final=1.0):
+    u = np.array([1.0, 2.0])
+    T = 0.0
+    while T < final - 1e-12:
+        step = scheme.step(decay_rate, u, decay_rate(u)[0], min(dT, final - T))
+        u, T = step.values, T + step.step
+    return u
+
+
+@pytest.mark.parametrize("scheme, order", [(ExplicitEuler(), 1), (Heun(), 2)])
+def test_order_on_exponential_decay(scheme, order):
+    exact = np.array([1.0, 2.0]) * math.exp(-1.0)
+    errors = [np.max(np.abs(integrate(scheme, dT) - exact)) for dT in (0.1, 0.05, 0.025)]
+    observed = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(observed - order) < 0.15), observed
+
+
+def test_adaptive_meets_its_tolerance_and_grows_the_step():
+    # Error estimate dT^2 u / 2 <= 1e-5 allows dT ~ 4.5e-3 at u = 1, growing as u decays.
+    scheme = AdaptiveHeun(tolerance=1e-5, min_step=1e-5, max_step=1.0)
+    u, T, dT, steps = np.array([1.0]), 0.0, 1e-4, []
+    while T < 2.0 - 1e-12:
+        step = scheme.step(decay_rate, u, -u, min(dT, 2.0 - T))
+        u, T, dT = step.values, T + step.step, step.next_step
+        steps.append(step.step)
+    # The Euler-Heun estimate bounds Heun's O(dT^3) local error generously: global << 1e-4.
+    assert abs(u[0] - math.exp(-2.0)) < 1e-4
+    assert max(steps) > 10 * steps[0]
+
+
+class _LiftOff:
+    stop = True
+
+
+def test_heun_stops_on_a_predictor_lift_off():
+    def rate(values):
+        return -values, _LiftOff()
+
+    step = Heun().step(rate, np.ones(3), -np.ones(3), 0.1)
+    assert step.stopped and step.step == 0.1
+    np.testing.assert_allclose(step.values, 0.9)
+
+
+def test_unknown_scheme_lists_the_allowed_ones():
+    with pytest.raises(ValueError, match="allowed: euler, heun, adaptive"):
+        make_scheme("rk45")

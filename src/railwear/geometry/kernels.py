@@ -36,8 +36,10 @@ def hermite(x0, h, f, df, x):
     """Cubic Hermite value and derivative on a uniform grid (start x0, step h) at x."""
     n = f.size
     s = (x - x0) / h
-    if not (s >= 0.0 and s <= n - 1):  # also catches NaN
+    if not (s >= -1e-9 and s <= n - 1 + 1e-9):  # also catches NaN; allows round-off at the ends
         return np.nan, np.nan
+    if s < 0.0:
+        s = 0.0
     i = int(s)
     if i >= n - 1:
         i = n - 2
@@ -95,6 +97,13 @@ def _wheel_point_t(u, zw, dzw, y, cphi, sphi, cpsi, spsi, e0, r0):
     x = xi * cpsi - eta1 * spsi
     yy = y + xi * spsi + eta1 * cpsi
     return x, yy, zeta1
+
+
+@njit(cache=True)
+def _lead(u, zw, dzw, roll, yaw, e0, r0):
+    """Longitudinal position of the contact relative to the wheel centre [m] (yaw lead)."""
+    x, _, _ = _wheel_point(u, zw, dzw, 0.0, roll, yaw, e0, r0)
+    return x + (e0 + u) * math.cos(roll) * math.sin(yaw)
 
 
 @njit(cache=True)
@@ -302,11 +311,11 @@ def side_result(out, mins, y, roll, yaw, zc, e0, r0, u0, hu, zw, dzw, ddzw, y0r,
     """Fill one side's result row (see the C_* columns) from its minima (u1, d1, u2, d2)."""
     u1, d1, u2, d2 = mins
     w, dw = hermite(u0, hu, zw, dzw, u1)
-    x, yy, _ = _wheel_point(u1, w, dw, y, roll, yaw, e0, r0)
+    _, yy, _ = _wheel_point(u1, w, dw, y, roll, yaw, e0, r0)
     _, rs = hermite(y0r, hr, zr, dzr, yy)
     out[C_U] = u1
     out[C_Y] = yy
-    out[C_X] = x
+    out[C_X] = _lead(u1, w, dw, roll, yaw, e0, r0)
     out[C_GAP] = d1 - zc
     out[C_RSLOPE] = rs
     out[C_RCURV] = linear(y0r, hr, ddzr, yy)

@@ -236,7 +236,8 @@ class WheelsetGeometry:
             "m", "contact point on the rail, lateral coordinate in the rail profile's file coordinates")
         add("track_y", stack(lambda n, r, s: sign[n] * r[:, K.C_Y]), "m",
             "contact point lateral position in track coordinates (right +)")
-        add("contact_x", stack(lambda n, r, s: r[:, K.C_X]), "m", "contact point longitudinal position (yaw)")
+        add("contact_x", stack(lambda n, r, s: r[:, K.C_X]), "m",
+            "contact point longitudinal position relative to its wheel centre (yaw lead), along the track")
         add("contact_angle", stack(lambda n, r, s: np.arctan(-r[:, K.C_RSLOPE])), "rad",
             "contact angle to the track plane, > 0 towards the flange")
         add("rolling_radius", stack(lambda n, r, s: r[:, K.C_RHO]), "m", "wheel radius at the contact point")

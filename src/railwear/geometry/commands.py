@@ -150,8 +150,8 @@ def geometry(
         typer.echo(f"jump ({j.side}) at y = {j.y_before * 1e3:+.4f} mm: wheel contact "
                    f"{j.wheel_before * 1e3:+.2f} -> {j.wheel_after * 1e3:+.2f} mm")
     for side in ("right", "left"):
-        y_on = flange_contact_onset(tb, side)
-        typer.echo(f"flange contact (contact angle > 45 deg) on the {side} wheel from y = {y_on * 1e3:+.2f} mm"
+        y_on = flange_contact_onset(tb, side, geometry=geo)
+        typer.echo(f"flange contact (contact angle > 45 deg) on the {side} wheel from y = {y_on * 1e3:+.4f} mm"
                    if np.isfinite(y_on) else f"no flange contact on the {side} wheel in this range")
 
 

@@ -346,13 +346,30 @@ def find_jumps(geometry: WheelsetGeometry, table: xr.Dataset, threshold: float =
     return out
 
 
-def flange_contact_onset(table: xr.Dataset, side: str = "right", angle: float = math.radians(45.0)) -> float:
+def flange_contact_onset(table: xr.Dataset, side: str = "right", angle: float = math.radians(45.0),
+                         geometry: WheelsetGeometry | None = None, resolution: float = 1e-8) -> float:
     """Smallest shift [m] towards ``side`` where the contact angle there exceeds ``angle``
-    (default 45 deg: the contact is on the flange), NaN if never."""
+    (default 45 deg: the contact is on the flange), NaN if never. With ``geometry`` the
+    crossing is located by bisection between the table's shifts (to ``resolution`` [m])."""
     y = table["y"].values
     ca = table["contact_angle"].sel(side=side).values
     towards = y >= 0 if side == "right" else y <= 0
     idx = np.nonzero(towards & (ca > angle))[0]
     if idx.size == 0:
         return float("nan")
-    return float(y[idx[np.argmin(np.abs(y[idx]))]])
+    i = int(idx[np.argmin(np.abs(y[idx]))])
+    j = i - 1 if side == "right" else i + 1
+    if geometry is None or not (0 <= j < y.size) or ca[j] > angle:
+        return float(y[i])
+    inside, outside = float(y[i]), float(y[j])  # flange contact at 'inside', not at 'outside'
+    col = K.C_RSLOPE
+    yaw = float(table["yaw_angle"].values[i])
+    while abs(inside - outside) > resolution:
+        m = 0.5 * (inside + outside)
+        _, right, left = geometry._run(np.array([m]), np.array([yaw]))
+        a = math.atan(-(right if side == "right" else left)[0, col])
+        if a > angle:
+            inside = m
+        else:
+            outside = m
+    return inside

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -64,6 +65,8 @@ def _loop_closed_form(which, xis, out):
 
 
 def main() -> None:
+    # Timings scale with the CPU share: report the load so a slow figure can be read.
+    print(f"load average (1 min) {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     nx = ny = 50
     arrays = [np.empty((ny, nx)) for _ in range(6)]
     flex = fastsim_flexibility_kernel(XI, ETA, PHI, A, B, G, NU)

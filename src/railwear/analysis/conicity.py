@@ -88,15 +88,21 @@ class _Potential:
     def turning_point(self, level, direction):
         """First y from y0 in ``direction`` (+1/-1) with W(y) = level, or None past the data."""
         if direction > 0:
-            nodes = self.y[self.y > self.y0]
+            idx = np.nonzero(self.y > self.y0)[0]
         else:
-            nodes = self.y[self.y < self.y0][::-1]
-        prev = self.y0
-        for x in nodes:
-            if self(x) >= level:
-                return brentq(lambda v: self(v) - level, prev, x, xtol=1e-15, rtol=1e-14)
-            prev = x
-        return None
+            idx = np.nonzero(self.y < self.y0)[0][::-1]
+        above = np.nonzero(self.cum[idx] >= level)[0]  # W at the nodes is exact
+        if above.size == 0:
+            return None
+        k = int(above[0])
+        x = self.y[idx[k]]
+        prev = self.y0 if k == 0 else self.y[idx[k - 1]]
+        f_prev, f_x = self(prev) - level, self(x) - level
+        if f_prev >= 0.0:  # node values and the local formula differ by round-off only
+            return prev
+        if f_x <= 0.0:
+            return x
+        return brentq(lambda v: self(v) - level, prev, x, xtol=1e-15, rtol=1e-14)
 
 
 def _half_period_integral(pot: _Potential, level: float, y_lo: float, y_hi: float) -> float:

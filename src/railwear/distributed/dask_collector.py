@@ -26,7 +26,7 @@ def _config_key(config_toml: str) -> str:
     return hashlib.sha256(config_toml.encode()).hexdigest()[:16]
 
 
-def remote_collect(config_toml: str, values: np.ndarray, y: np.ndarray, t: float, step: float) -> CollectionResult:
+def remote_collect(config_toml: str, values: np.ndarray, state: DynamicState) -> CollectionResult:
     """One wear collection, run on the worker (builds and caches the collector once)."""
     key = _config_key(config_toml)
     collector = _COLLECTORS.get(key)
@@ -36,7 +36,7 @@ def remote_collect(config_toml: str, values: np.ndarray, y: np.ndarray, t: float
 
         collector = build_simulation(build_config(tomllib.loads(config_toml), source="Dask collector task")).collector
         _COLLECTORS[key] = collector
-    collector.restore(DynamicState(y, t, step))
+    collector.restore(state)
     return collector.collect(values)
 
 
@@ -72,10 +72,10 @@ class DaskCollector:
         from dask.base import tokenize
 
         values = np.asarray(values, dtype=np.float64)
-        s = self._state
-        key = f"railwear-collect-{self.config_key}-{tokenize(values, s.y, s.t, s.step)}"
+        s = self._state.copy()
+        key = f"railwear-collect-{self.config_key}-{tokenize(values, *(vars(s).values()))}"
         future = self.client.submit(
-            remote_collect, self.config_toml, values, s.y, s.t, s.step,
+            remote_collect, self.config_toml, values, s,
             key=key, workers=[self.worker] if self.worker is not None else None,
             resources=self.resources, allow_other_workers=False, pure=True,
         )

@@ -277,6 +277,7 @@ class GeometryRequest:
     state_y: np.ndarray
     state_t: float
     state_step: float
+    state_level: float = float("nan")
     checksum: str = ""
 
 
@@ -286,10 +287,11 @@ def encode_geometry(request: GeometryRequest) -> str:
         "run_id": request.run_id,
         "step": request.step,
         "nodes": request.values.size,
-        "units": f"radius m; state {STATE_UNITS}; state_time s; state_step s",
+        "units": f"radius m; state {STATE_UNITS}; state_time s; state_step s; state_level m",
         "state": " ".join(fmt(v) for v in request.state_y),
         "state_time": fmt(request.state_t),
         "state_step": fmt(request.state_step),
+        "state_level": fmt(request.state_level),
     }
     return encode(header, section_lines("radius", request.values, "m"))
 
@@ -308,6 +310,7 @@ def decode_geometry(text: str, source: str) -> GeometryRequest:
         state_y=message.numbers("state", source),
         state_t=message.number("state_time", source),
         state_step=message.number("state_step", source),
+        state_level=_optional_number(message, "state_level", source),
         checksum=message.checksum,
     )
 
@@ -328,6 +331,7 @@ class WearAnswer:
     state_y: np.ndarray
     state_t: float
     state_step: float
+    state_level: float = float("nan")
     message: str = ""
     producer: str = ""
     sections: dict[str, np.ndarray] = field(default_factory=dict)
@@ -359,7 +363,7 @@ def encode_wear(answer: WearAnswer) -> str:
         "producer": answer.producer,
         "units": "mean_power_density W; "
         + "; ".join(f"{k} {u}" for k, (_, u) in WEAR_SCALARS.items())
-        + f"; state {STATE_UNITS}",
+        + f"; state {STATE_UNITS}; state_time s; state_step s; state_level m",
     }
     for name, (kind, _) in WEAR_SCALARS.items():
         if name in answer.scalars:
@@ -368,6 +372,7 @@ def encode_wear(answer: WearAnswer) -> str:
     header["state"] = " ".join(fmt(v) for v in answer.state_y)
     header["state_time"] = fmt(answer.state_t)
     header["state_step"] = fmt(answer.state_step)
+    header["state_level"] = fmt(answer.state_level)
     header["message"] = answer.message
     header["compute_time"] = fmt(answer.compute_time)
     body = section_lines("mean_power_density", answer.mean_power_density, "W")
@@ -400,10 +405,11 @@ def decode_wear(text: str, source: str) -> WearAnswer:
         state_y=message.numbers("state", source),
         state_t=message.number("state_time", source),
         state_step=message.number("state_step", source),
+        state_level=_optional_number(message, "state_level", source),
         message=message.header.get("message", ""),
         producer=message.header.get("producer", ""),
         sections=sections,
-        compute_time=message.number("compute_time", source) if "compute_time" in message.header else float("nan"),
+        compute_time=_optional_number(message, "compute_time", source),
     )
 
 
@@ -415,6 +421,10 @@ def decode_finished(text: str, source: str = FINISHED_FILE) -> str:
     message = decode(text, source)
     _expect_kind(message, "finished", source)
     return message.get("run_id", source)
+
+
+def _optional_number(message: Message, key: str, source: str) -> float:
+    return message.number(key, source) if key in message.header else float("nan")
 
 
 def _expect_kind(message: Message, kind: str, source: str) -> None:

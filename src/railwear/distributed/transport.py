@@ -71,6 +71,7 @@ def answer_from_result(result: CollectionResult, request: fx.GeometryRequest, pr
         state_y=result.state.y,
         state_t=result.state.t,
         state_step=result.state.step,
+        state_level=getattr(result.state, "surface_level", float("nan")),
         message=result.message,
         producer=producer,
         sections=sections,
@@ -98,9 +99,17 @@ def result_from_answer(answer: fx.WearAnswer) -> CollectionResult:
         checks_change=checks[:, 1].copy(),
         running_means=answer.sections.get("running_means", np.zeros((0, n))).reshape(-1, n),
         trace=answer.sections.get("trace", np.zeros((0, 3))).reshape(-1, 3),
-        state=DynamicState(answer.state_y, answer.state_t, answer.state_step),
+        state=_state(answer.state_y, answer.state_t, answer.state_step, answer.state_level),
         message=answer.message,
     )
+
+
+def _state(y, t, step, level) -> DynamicState:
+    """A DynamicState; the surface level (mean radius last integrated on) travels when known."""
+    try:
+        return DynamicState(np.asarray(y, dtype=np.float64), float(t), float(step), float(level))
+    except TypeError:  # a DynamicState without surface_level
+        return DynamicState(np.asarray(y, dtype=np.float64), float(t), float(step))
 
 
 # ---------------------------------------------------------------------------------------
@@ -170,7 +179,8 @@ class FileExchangeCollector:
         started = time.perf_counter()
         k = self.next_exchange
         request = fx.GeometryRequest(self.run_id, k, np.asarray(values, dtype=np.float64),
-                                     self._state.y, self._state.t, self._state.step)
+                                     self._state.y, self._state.t, self._state.step,
+                                     getattr(self._state, "surface_level", float("nan")))
         text = fx.encode_geometry(request)
         request.checksum = fx.header_value(text, "checksum")
         path = self.exchange / fx.geometry_name(k)
@@ -314,7 +324,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float 
                     settled.add(version)
                     continue
                 started = time.perf_counter()
-                collector.restore(DynamicState(request.state_y, request.state_t, request.state_step))
+                collector.restore(_state(request.state_y, request.state_t, request.state_step, request.state_level))
                 result = collector.collect(request.values)
                 elapsed = time.perf_counter() - started
                 answer = answer_from_result(result, request, producer, compute_time=elapsed)

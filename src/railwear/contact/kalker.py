@@ -47,6 +47,7 @@ from railwear.contact.errors import ContactInputError, require_poisson, require_
 
 __all__ = [
     "KALKER_TABLE_E3",
+    "combined_material",
     "kalker_coefficients",
     "kalker_coefficients_kernel",
     "simplified_c33",
@@ -179,3 +180,17 @@ def simplified_c33(a: float, b: float, poisson: float) -> float:
     """Spin-moment coefficient C33 of Kalker's simplified theory (see module docstring)."""
     c23 = kalker_coefficients(a, b, poisson)[2]
     return simplified_c33_kernel(float(a) / float(b), c23)
+
+
+def combined_material(
+    shear_modulus_1: float, poisson_1: float, shear_modulus_2: float, poisson_2: float
+) -> tuple[float, float]:
+    """(G, nu) of two dissimilar bodies for Kalker's theory (Kalker 1990, sec. 1.5):
+    2/G = 1/G1 + 1/G2 and nu = (G/2) (nu1/G1 + nu2/G2). Equal materials give (G1, nu1)."""
+    where = "combined_material"
+    g1 = require_positive(shear_modulus_1, "shear_modulus_1", where)
+    g2 = require_positive(shear_modulus_2, "shear_modulus_2", where)
+    nu1 = require_poisson(poisson_1, where + " (poisson_1)")
+    nu2 = require_poisson(poisson_2, where + " (poisson_2)")
+    g = 2.0 / (1.0 / g1 + 1.0 / g2)
+    return g, 0.5 * g * (nu1 / g1 + nu2 / g2)

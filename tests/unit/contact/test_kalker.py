@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from railwear.contact.errors import ContactInputError
-from railwear.contact.kalker import KALKER_TABLE_E3, kalker_coefficients, simplified_c33
+from railwear.contact.kalker import KALKER_TABLE_E3, combined_material, kalker_coefficients, simplified_c33
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "kalker_coefficients.csv"
 
@@ -84,3 +84,13 @@ def test_simplified_c33_circle():
 def test_bad_input(a, b, nu, word):
     with pytest.raises(ContactInputError, match=word):
         kalker_coefficients(a, b, nu)
+
+
+def test_combined_material():
+    # Equal bodies: the material itself; steel on a rigid-like body (G2 -> large): G -> 2 G1.
+    assert combined_material(82e9, 0.28, 82e9, 0.28) == pytest.approx((82e9, 0.28), rel=1e-14, abs=0)
+    g, nu = combined_material(82e9, 0.28, 82e15, 0.28)
+    assert g == pytest.approx(2 * 82e9, rel=1e-5, abs=0)
+    assert nu == pytest.approx(0.28, rel=1e-5, abs=0)
+    with pytest.raises(ContactInputError, match="shear_modulus_2"):
+        combined_material(82e9, 0.28, -1.0, 0.28)

@@ -121,7 +121,11 @@ def _half_period_integral(pot: _Potential, level: float, y_lo: float, y_hi: floa
                 return 2.0 * abs(span) / math.sqrt(max(w1 * abs(span), 1e-300))
             return 2.0 * abs(span) * s / math.sqrt(g)
 
-        val, _ = quad(f, 0.0, 1.0, limit=400, epsabs=1e-14, epsrel=1e-8)
+        # dr is piecewise linear: tell quad where the integrand has kinks (its nodes)
+        lo, hi = sorted((pot.y0, y_end))
+        nodes = pot.y[(pot.y > lo) & (pot.y < hi)]
+        pts = np.sqrt((y_end - nodes) / span) if 0 < nodes.size <= 150 else None
+        val, _ = quad(f, 0.0, 1.0, limit=600, epsabs=1e-14, epsrel=1e-8, points=pts)
         total += val
     return total
 
@@ -161,6 +165,9 @@ def equivalent_conicity(y, delta_r, amplitude: float) -> float:
         raise ConicityError(f"amplitude must be > 0 m, got {amplitude!r}")
     y, dr = _check(y, delta_r)
     pot = _Potential(y, dr, equilibrium(y, dr))
+    lo0, hi0 = pot.turning_point(1e-300, -1), pot.turning_point(1e-300, +1)
+    if lo0 is not None and hi0 is not None and 0.5 * (hi0 - lo0) > amplitude:
+        return 0.0  # the amplitude lies inside a band with dr = 0: no restoring, no wavelength
     level, lo, hi = _amplitude_level(pot, amplitude)
     integral = _half_period_integral(pot, level, lo, hi)
     return (math.pi / integral) ** 2

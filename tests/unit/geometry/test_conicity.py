@@ -55,6 +55,14 @@ def test_amplitude_is_half_the_peak_to_peak_motion_for_asymmetric_delta_r():
     assert equivalent_conicity(y, dr, amp) == pytest.approx((np.pi / integral) ** 2, rel=1e-8)
 
 
+def test_amplitude_inside_a_dead_band_gives_zero():
+    """dr = 0 for |y| < 1.7 mm (EN 15302 case E4): no restoring inside, tan(g_e) = 0."""
+    y = np.linspace(-5e-3, 5e-3, 101)
+    dr = np.where(np.abs(y) > 1.75e-3, 2 * 0.3 * y, 0.0)
+    assert equivalent_conicity(y, dr, 1e-3) == 0.0
+    assert equivalent_conicity(y, dr, 3e-3) > 0.1
+
+
 def test_errors_name_the_value():
     y = np.linspace(-5e-3, 5e-3, 11)
     with pytest.raises(ConicityError, match="amplitude must be > 0"):

@@ -84,7 +84,7 @@ def parse_shifts(text: str) -> np.ndarray:
 
 
 def _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, radius_right, inclination,
-              command) -> WheelsetGeometry:
+              command, flange_back_y=None) -> WheelsetGeometry:
     w = load_profile(wheel, "wheel", "--wheel")
     wr = load_profile(wheel_right, "wheel", "--wheel-right") if wheel_right else None
     r = load_profile(rail, "rail", "--rail")
@@ -92,7 +92,8 @@ def _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, 
     try:
         return WheelsetGeometry(w, r, wheel_right=wr, rail_right=rr, gauge=gauge * 1e-3,
                                 flange_back=flange_back * 1e-3, radius=radius, radius_right=radius_right,
-                                inclination=parse_inclination(inclination))
+                                inclination=parse_inclination(inclination),
+                                flange_back_y=None if flange_back_y is None else flange_back_y * 1e-3)
     except (GeometryError, ProfileError) as err:
         _fail(command, str(err))
 
@@ -105,13 +106,15 @@ _GAUGE = typer.Option(1435.0, "--gauge", help="track gauge [mm], 14 mm below the
 _FB = typer.Option(1360.0, "--flange-back", help="flange back distance [mm]")
 _RADIUS = typer.Option(0.46, "--radius", help="nominal wheel radius [m]")
 _RADIUS_R = typer.Option(None, "--radius-right", help="right wheel nominal radius [m] if it differs")
+_FBY = typer.Option(None, "--wheel-flange-back-y",
+                    help="flange back position in the wheel files' coordinates [mm] (default: -70, the EN 13715 origin)")
 _INCL = typer.Option("0", "--inclination", help="rail inclination applied to the rail profiles, e.g. 1/40 (0 for files already inclined)")
 
 
 def geometry(
     wheel: str = _WHEEL, wheel_right: str = _WHEEL_R, rail: str = _RAIL, rail_right: str = _RAIL_R,
     gauge: float = _GAUGE, flange_back: float = _FB, radius: float = _RADIUS,
-    radius_right: float = _RADIUS_R, inclination: str = _INCL,
+    radius_right: float = _RADIUS_R, inclination: str = _INCL, wheel_flange_back_y: float = _FBY,
     shift: str = typer.Option("-12:12:0.05", "--shift", help="lateral shifts START:STOP:STEP [mm]"),
     yaw: float = typer.Option(0.0, "--yaw", help="wheelset yaw angle [rad]"),
     out: Path = typer.Option(..., "--out", help="output CSV table"),
@@ -119,7 +122,7 @@ def geometry(
     """Contact geometry table of a wheelset on track over lateral shift, written as CSV."""
     shifts = parse_shifts(shift)
     geo = _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, radius_right,
-                    inclination, "geometry")
+                    inclination, "geometry", wheel_flange_back_y)
     try:
         tb = geo.table(shifts, yaw=yaw)
     except GeometryError as err:
@@ -182,7 +185,7 @@ def conicity(
     amplitude: list[float] = typer.Option([3.0], "--amplitude", help="amplitude y_hat [mm]; repeat for several"),
     wheel: str = _WHEEL, wheel_right: str = _WHEEL_R, rail: str = _RAIL, rail_right: str = _RAIL_R,
     gauge: float = _GAUGE, flange_back: float = _FB, radius: float = _RADIUS,
-    radius_right: float = _RADIUS_R, inclination: str = _INCL,
+    radius_right: float = _RADIUS_R, inclination: str = _INCL, wheel_flange_back_y: float = _FBY,
 ) -> None:
     """Equivalent conicity (EN 15302 integral method) and the harmonic-linearisation value."""
     if delta_r is not None:
@@ -190,7 +193,7 @@ def conicity(
         source = str(delta_r)
     else:
         geo = _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, radius_right,
-                        inclination, "conicity")
+                        inclination, "conicity", wheel_flange_back_y)
         tb = geo.table()
         y, dr = tb["y"].values, tb["delta_r"].values
         source = f"{geo.left.wheel.name}/{geo.left.rail.name}, gauge {gauge} mm, inclination {inclination}"

@@ -14,7 +14,7 @@ Placement (EN 13848-1 / EN 15302): the gauge is measured between the rails' gaug
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -106,6 +106,12 @@ class WheelsetGeometry:
     gap_tolerance : a second local minimum of the gap within this distance [m] is reported
         as a second contact point.
     min_separation : second contact candidates must lie this far [m] from the first.
+    flange_back_y, flange_back_y_right : flange back position in the wheel profiles'
+        coordinates [m]; default ``Profile.flange_back_y`` or -0.070 (EN 13715 origin).
+
+    Use :meth:`contact` for one pose, :meth:`table` for a cached table over lateral shift
+    (an xarray Dataset with units), :meth:`jumps` and :meth:`flange_contact_onset` for the
+    events in it, and :meth:`distance_function` for the non-convex function behind it.
     """
 
     def __init__(self, wheel: Profile, rail: Profile, *, wheel_right: Profile | None = None,
@@ -283,6 +289,15 @@ class WheelsetGeometry:
         if ok.any():
             out[ok] = np.interp(y_local[ok], side.y0r + side.hr * np.arange(side.zr.size), side.zr)
         return out
+
+    def jumps(self, table: xr.Dataset | None = None, threshold: float = 0.3e-3) -> list["Jump"]:
+        """Contact-point jumps in ``table`` (default: the default table), see :func:`find_jumps`."""
+        return find_jumps(self, self.table() if table is None else table, threshold)
+
+    def flange_contact_onset(self, side: str = "right", angle: float = math.radians(45.0),
+                             table: xr.Dataset | None = None) -> float:
+        """Shift [m] where flange contact (contact angle > ``angle``) starts, by bisection."""
+        return flange_contact_onset(self.table() if table is None else table, side, angle, geometry=self)
 
     # ------------------------------------------------------------------ distance function
     def distance_function(self, y: float, side: str = "right", roll: float | None = None, yaw: float = 0.0):

@@ -26,7 +26,7 @@ class InnerSettings:
 
     method: str = "dopri5"
     rtol: float = 1e-9
-    atol: float = 1e-12
+    atol: float = 1e-9
     step: float = 1e-4
     max_steps: int = 10_000_000
 
@@ -90,12 +90,7 @@ def advance(
         params,
         surface.kind,
         surface.coefficients,
-        tableau.a,
-        tableau.b,
-        tableau.c,
-        tableau.e,
-        float(tableau.error_order),
-        tableau.fsal,
+        tableau.code,
         tableau.adaptive,
         y,
         float(t),

@@ -26,6 +26,11 @@ from railwear.models.base import (
     N_AUX,
 )
 from railwear.models.kernels import evaluate
+from railwear.integrate.tableaux import (
+    DP_A21, DP_A31, DP_A32, DP_A41, DP_A42, DP_A43, DP_A51, DP_A52, DP_A53, DP_A54,
+    DP_A61, DP_A62, DP_A63, DP_A64, DP_A65, DP_B1, DP_B3, DP_B4, DP_B5, DP_B6,
+    DP_C2, DP_C3, DP_C4, DP_C5, DP_E1, DP_E3, DP_E4, DP_E5, DP_E6, DP_E7, METHOD_DOPRI5,
+)
 from railwear.wear.binning import bin_step_energy, crossing_fraction
 
 # Status codes.
@@ -63,18 +68,56 @@ def new_diagnostics() -> np.ndarray:
     return d
 
 
+@njit(cache=True, inline="always")
+def _dopri5_attempt(model_id, params, kind, coefficients, t, h, y, k1, k2, k3, k4, k5, k6, k7,
+                    a2, a3, a4, a5, a6, a7, y_stage):
+    """Stages 2..7 of Dormand-Prince 5(4); y_stage ends as the new state, k7 = f(new)."""
+    n = y.shape[0]
+    for j in range(n):
+        y_stage[j] = y[j] + h * DP_A21 * k1[j]
+    evaluate(model_id, t + DP_C2 * h, y_stage, params, kind, coefficients, k2, a2)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (DP_A31 * k1[j] + DP_A32 * k2[j])
+    evaluate(model_id, t + DP_C3 * h, y_stage, params, kind, coefficients, k3, a3)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (DP_A41 * k1[j] + DP_A42 * k2[j] + DP_A43 * k3[j])
+    evaluate(model_id, t + DP_C4 * h, y_stage, params, kind, coefficients, k4, a4)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (DP_A51 * k1[j] + DP_A52 * k2[j] + DP_A53 * k3[j] + DP_A54 * k4[j])
+    evaluate(model_id, t + DP_C5 * h, y_stage, params, kind, coefficients, k5, a5)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (DP_A61 * k1[j] + DP_A62 * k2[j] + DP_A63 * k3[j] + DP_A64 * k4[j] + DP_A65 * k5[j])
+    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k6, a6)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (DP_B1 * k1[j] + DP_B3 * k3[j] + DP_B4 * k4[j] + DP_B5 * k5[j] + DP_B6 * k6[j])
+    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k7, a7)
+
+
+@njit(cache=True, inline="always")
+def _rk4_attempt(model_id, params, kind, coefficients, t, h, y, k1, k2, k3, k4, k7, a2, a3, a4, a7, y_stage):
+    """Classical RK4; y_stage ends as the new state, k7 = f(new) (the next step's k1)."""
+    n = y.shape[0]
+    for j in range(n):
+        y_stage[j] = y[j] + 0.5 * h * k1[j]
+    evaluate(model_id, t + 0.5 * h, y_stage, params, kind, coefficients, k2, a2)
+    for j in range(n):
+        y_stage[j] = y[j] + 0.5 * h * k2[j]
+    evaluate(model_id, t + 0.5 * h, y_stage, params, kind, coefficients, k3, a3)
+    for j in range(n):
+        y_stage[j] = y[j] + h * k3[j]
+    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k4, a4)
+    for j in range(n):
+        y_stage[j] = y[j] + h * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
+    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k7, a7)
+
+
 @njit(cache=True)
 def integrate_chunk(
     model_id,
     params,
     surface_kind,
     surface_coefficients,
-    tab_a,
-    tab_b,
-    tab_c,
-    tab_e,
-    error_order,
-    fsal,
+    method,
     adaptive,
     y,
     t,
@@ -95,7 +138,9 @@ def integrate_chunk(
 ):
     """Advance ``y`` (in place) from ``t``; returns (t, h_next, status, trace_count).
 
-    tab_*: Butcher tableau; h: first trial step [s] (<= 0 picks one); t_stop [s];
+    method: METHOD_DOPRI5 or METHOD_RK4 (see tableaux); adaptive: error control on
+    (dopri5 only; off gives the fixed-step method, for convergence tests);
+    h: first trial step [s] (<= 0 picks one); t_stop [s];
     target_angle [rad] (unwrapped contact angle, np.inf for none); rtol; atol (array);
     h_max [s]: largest step (keeps explicit RK inside its stability region on lightly
     damped modes, where the error estimate alone lets a spurious oscillation grow);
@@ -103,17 +148,35 @@ def integrate_chunk(
     (t, y[trace_displacement], y[trace_velocity]) at accepted steps.
     """
     n = y.shape[0]
-    stages = tab_b.shape[0]
-    k = np.empty((stages + 1, n))
-    stage_aux = np.empty((stages + 1, N_AUX))
-    y_stage = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
+    a1 = np.empty(N_AUX)
+    a2 = np.empty(N_AUX)
+    a3 = np.empty(N_AUX)
+    a4 = np.empty(N_AUX)
+    a5 = np.zeros(N_AUX)
+    a6 = np.zeros(N_AUX)
+    a7 = np.empty(N_AUX)
     y_new = np.empty(n)
-    f_new = np.empty(n)
-    aux_new = np.empty(N_AUX)
-    exponent = -1.0 / (error_order + 1.0)
+    dopri5 = method == METHOD_DOPRI5
+    adaptive = adaptive and dopri5
+    exponent = -1.0 / 5.0  # error estimate of order 4
 
-    evaluate(model_id, t, y, params, surface_kind, surface_coefficients, k[0], stage_aux[0])
-    diagnostics[D_EVALUATIONS] += 1
+    # Counters and extrema live in locals and are written to ``diagnostics`` once at the
+    # end: stores into an argument array inside the loop would force reloads (aliasing).
+    evaluations = 1
+    accepted = 0
+    rejected = 0
+    energy_total = 0.0
+    lowest_normal = diagnostics[D_MIN_NORMAL]
+    highest_normal = diagnostics[D_MAX_NORMAL]
+    status = REACHED_TIME
+    evaluate(model_id, t, y, params, surface_kind, surface_coefficients, k1, a1)
     if h <= 0.0:
         h = 1e-5
     if h > h_max:
@@ -124,47 +187,31 @@ def integrate_chunk(
     h_natural = h  # the step the error control wants, before shortening for a target
     while True:
         if t >= t_stop:
-            return t, h, REACHED_TIME, trace_count
+            status = REACHED_TIME
+            break
         if steps >= max_steps:
-            return t, h, TOO_MANY_STEPS, trace_count
+            status = TOO_MANY_STEPS
+            break
         final_time_step = False
         if t + h >= t_stop:
             h_natural = h
             h = t_stop - t
             final_time_step = True
-        # Stages.
-        for i in range(1, stages):
-            for j in range(n):
-                acc = 0.0
-                for m in range(i):
-                    acc += tab_a[i, m] * k[m, j]
-                y_stage[j] = y[j] + h * acc
-            evaluate(model_id, t + tab_c[i] * h, y_stage, params, surface_kind, surface_coefficients, k[i], stage_aux[i])
-        diagnostics[D_EVALUATIONS] += stages - 1
-        if fsal:
-            for j in range(n):
-                y_new[j] = y_stage[j]
-                f_new[j] = k[stages - 1, j]
-            for j in range(N_AUX):
-                aux_new[j] = stage_aux[stages - 1, j]
+        if dopri5:
+            _dopri5_attempt(model_id, params, surface_kind, surface_coefficients, t, h, y,
+                            k1, k2, k3, k4, k5, k6, k7, a2, a3, a4, a5, a6, a7, y_new)
+            evaluations += 6
         else:
-            for j in range(n):
-                acc = 0.0
-                for m in range(stages):
-                    acc += tab_b[m] * k[m, j]
-                y_new[j] = y[j] + h * acc
-            evaluate(model_id, t + h, y_new, params, surface_kind, surface_coefficients, f_new, aux_new)
-            diagnostics[D_EVALUATIONS] += 1
+            _rk4_attempt(model_id, params, surface_kind, surface_coefficients, t, h, y,
+                         k1, k2, k3, k4, k7, a2, a3, a4, a7, y_new)
+            evaluations += 4
         # Error control.
         error_norm = 0.0
         finite = True
         if adaptive:
             acc_sq = 0.0
             for j in range(n):
-                err = 0.0
-                for m in range(stages):
-                    err += tab_e[m] * k[m, j]
-                err *= h
+                err = h * (DP_E1 * k1[j] + DP_E3 * k3[j] + DP_E4 * k4[j] + DP_E5 * k5[j] + DP_E6 * k6[j] + DP_E7 * k7[j])
                 scale = atol[j] + rtol * max(abs(y[j]), abs(y_new[j]))
                 ratio = err / scale
                 acc_sq += ratio * ratio
@@ -177,30 +224,29 @@ def integrate_chunk(
         if not finite:
             if adaptive and h > 1e-14:
                 h *= MIN_FACTOR
-                diagnostics[D_REJECTED] += 1
+                rejected += 1
                 continue
-            return t, h, NOT_FINITE, trace_count
+            status = NOT_FINITE
+            break
         if adaptive and error_norm > 1.0:
             h *= max(MIN_FACTOR, SAFETY * error_norm**exponent)
-            diagnostics[D_REJECTED] += 1
+            rejected += 1
             closing_in = False
+            landing_attempts = 0
             if h < 1e-14 * max(1.0, abs(t)):
-                return t, h, STEP_TOO_SMALL, trace_count
+                status = STEP_TOO_SMALL
+                break
             continue
         # Land exactly on the target angle: shorten the step and redo it.
-        angle0 = stage_aux[0, AUX_CONTACT_ANGLE]
-        angle1 = aux_new[AUX_CONTACT_ANGLE]
+        angle0 = a1[AUX_CONTACT_ANGLE]
+        angle1 = a7[AUX_CONTACT_ANGLE]
         reached = False
         if angle1 >= target_angle:
             if angle1 - target_angle <= ANGLE_TOLERANCE or landing_attempts >= MAX_LANDING_ATTEMPTS:
                 reached = True
             else:
                 theta = crossing_fraction(
-                    target_angle,
-                    angle0,
-                    stage_aux[0, AUX_CONTACT_ANGLE_RATE] * h,
-                    angle1,
-                    aux_new[AUX_CONTACT_ANGLE_RATE] * h,
+                    target_angle, angle0, a1[AUX_CONTACT_ANGLE_RATE] * h, angle1, a7[AUX_CONTACT_ANGLE_RATE] * h
                 )
                 if not closing_in:
                     h_natural = h
@@ -209,43 +255,36 @@ def integrate_chunk(
                 closing_in = True
                 landing_attempts += 1
                 continue
-        # Accept the step.
-        energy = 0.0
-        min_normal = aux_new[AUX_NORMAL_FORCE]
-        max_normal = aux_new[AUX_NORMAL_FORCE]
-        for m in range(stages):
-            energy += tab_b[m] * stage_aux[m, AUX_POWER]
-            fn = stage_aux[m, AUX_NORMAL_FORCE]
-            if fn < min_normal:
-                min_normal = fn
-            if fn > max_normal:
-                max_normal = fn
-        energy *= h
+        # Accept the step: energy by the method's own quadrature of P (augmented state).
+        if dopri5:
+            energy = h * (DP_B1 * a1[AUX_POWER] + DP_B3 * a3[AUX_POWER] + DP_B4 * a4[AUX_POWER]
+                          + DP_B5 * a5[AUX_POWER] + DP_B6 * a6[AUX_POWER])
+            min_normal = min(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
+                             a4[AUX_NORMAL_FORCE], a5[AUX_NORMAL_FORCE], a6[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
+            max_normal = max(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
+                             a4[AUX_NORMAL_FORCE], a5[AUX_NORMAL_FORCE], a6[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
+        else:
+            energy = h * (a1[AUX_POWER] + 2.0 * a2[AUX_POWER] + 2.0 * a3[AUX_POWER] + a4[AUX_POWER]) / 6.0
+            min_normal = min(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
+                             a4[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
+            max_normal = max(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
+                             a4[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
         if collect:
-            bin_step_energy(
-                energy_bins,
-                angle0,
-                stage_aux[0, AUX_CONTACT_ANGLE_RATE],
-                angle1,
-                aux_new[AUX_CONTACT_ANGLE_RATE],
-                energy,
-                stage_aux[0, AUX_POWER],
-                aux_new[AUX_POWER],
-                h,
-            )
-            diagnostics[D_ENERGY] += energy
-        if min_normal < diagnostics[D_MIN_NORMAL]:
-            diagnostics[D_MIN_NORMAL] = min_normal
-        if max_normal > diagnostics[D_MAX_NORMAL]:
-            diagnostics[D_MAX_NORMAL] = max_normal
+            bin_step_energy(energy_bins, angle0, a1[AUX_CONTACT_ANGLE_RATE], angle1, a7[AUX_CONTACT_ANGLE_RATE],
+                            energy, a1[AUX_POWER], a7[AUX_POWER], h)
+            energy_total += energy
+        if min_normal < lowest_normal:
+            lowest_normal = min_normal
+        if max_normal > highest_normal:
+            highest_normal = max_normal
         t = t_stop if final_time_step else t + h
         for j in range(n):
             y[j] = y_new[j]
-            k[0, j] = f_new[j]
+            k1[j] = k7[j]
         for j in range(N_AUX):
-            stage_aux[0, j] = aux_new[j]
+            a1[j] = a7[j]
         steps += 1
-        diagnostics[D_ACCEPTED] += 1
+        accepted += 1
         if trace_count < trace.shape[0]:
             trace[trace_count, 0] = t
             trace[trace_count, 1] = y[trace_displacement]
@@ -261,6 +300,15 @@ def integrate_chunk(
         closing_in = False
         landing_attempts = 0
         if min_normal <= 0.0:
-            return t, h, LIFT_OFF, trace_count
+            status = LIFT_OFF
+            break
         if reached:
-            return t, h, REACHED_TARGET, trace_count
+            status = REACHED_TARGET
+            break
+    diagnostics[D_EVALUATIONS] += evaluations
+    diagnostics[D_ACCEPTED] += accepted
+    diagnostics[D_REJECTED] += rejected
+    diagnostics[D_ENERGY] += energy_total
+    diagnostics[D_MIN_NORMAL] = lowest_normal
+    diagnostics[D_MAX_NORMAL] = highest_normal
+    return t, h, status, trace_count

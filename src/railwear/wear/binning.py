@@ -1,10 +1,12 @@
 """Mapping the energy dissipated in one integrator step onto the surface grid (eq. 22-23).
 
-Within a step of length h the contact angle tau(t) and the dissipated energy W(t) are
-represented by cubic Hermite interpolants built from their end values and rates (the
-step's dense output). Each bin boundary the contact crosses is located on tau(t), and the
-energy between consecutive crossings goes to the bin the contact was in. Bins are centred
-on the surface nodes: bin i covers [tau_i - d/2, tau_i + d/2), d = 2 pi / n.
+Within a step the dissipated energy is represented as a function of the contact angle,
+W(tau), by the cubic Hermite interpolant of its end values (0 and the step's energy E)
+and end slopes dW/dtau = P / (dtau/dt) (the step's dense output, O(h^4) like the
+interpolant in time). The energy between consecutive bin boundaries goes to the bin the
+contact was in. Bins are centred on the surface nodes: bin i covers
+[tau_i - d/2, tau_i + d/2), d = 2 pi / n. Working in tau directly needs no root finding
+per boundary, which halves the cost of an inner step.
 
 These are numba kernels because they run once per accepted inner step.
 """
@@ -67,38 +69,34 @@ def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energ
     """Add the energy of one step [J] to the bins it passed (eq. 22-23).
 
     angle0/1 [rad] and angle_rate0/1 [rad/s] at the step's ends, energy [J] dissipated
-    in the step, power0/1 [W] at its ends, h [s] the step length.
+    in the step, power0/1 [W] at its ends, h [s] the step length (unused: the map is in
+    the angle, kept for the interface).
     """
     n_bins = energy_bins.shape[0]
     spacing = TWO_PI / n_bins
     first = bin_index(angle0, n_bins)
-    last = bin_index(angle1, n_bins)
     lower = math.floor(angle0 / spacing + 0.5)
     upper = math.floor(angle1 / spacing + 0.5)
     crossings = int(upper - lower)
     if crossings == 0:
         energy_bins[first] += energy
         return
-    if crossings < 0 or angle_rate0 <= 0.0 or angle_rate1 <= 0.0:
-        # Contact moving backwards: no monotone map; spread by angle, linearly.
-        energy_bins[last] += energy
+    span = angle1 - angle0
+    if crossings < 0 or angle_rate0 <= 0.0 or angle_rate1 <= 0.0 or span <= 0.0:
+        # Contact not moving forward: no monotone map; give the energy to the end bin.
+        energy_bins[bin_index(angle1, n_bins)] += energy
         return
-    m0a = angle_rate0 * h
-    m1a = angle_rate1 * h
-    m0w = power0 * h
-    m1w = power1 * h
-    theta_prev = 0.0
+    # Slopes of W over the unit interval theta = (tau - angle0) / span.
+    slope0 = power0 / angle_rate0 * span
+    slope1 = power1 / angle_rate1 * span
+    inverse_span = 1.0 / span
     energy_prev = 0.0
     index = first
     for k in range(1, crossings + 1):
-        boundary = (lower + k - 0.5) * spacing
-        theta = crossing_fraction(boundary, angle0, m0a, angle1, m1a)
-        if theta < theta_prev:
-            theta = theta_prev
-        energy_here = hermite(theta, 0.0, m0w, energy, m1w)
+        theta = ((lower + k - 0.5) * spacing - angle0) * inverse_span
+        energy_here = hermite(theta, 0.0, slope0, energy, slope1)
         energy_bins[index] += energy_here - energy_prev
         energy_prev = energy_here
-        theta_prev = theta
         index += 1
         if index == n_bins:
             index = 0

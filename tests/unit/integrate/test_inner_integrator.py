@@ -76,7 +76,7 @@ def _fixed_step_error(method_adaptive_off, h, model, surface, y0, reference, t_e
         tab = get_tableau("dopri5")
         inner_kernel.integrate_chunk(
             model.model_id, model.parameter_array(), surface.kind, surface.coefficients,
-            tab.a, tab.b, tab.c, tab.e, 4.0, tab.fsal, False, y, 0.0, h, t_end, np.inf,
+            tab.code, False, y, 0.0, h, t_end, np.inf,
             1e-9, 1e-9 * model.absolute_tolerance_scale, 10**8, np.inf, np.zeros(1), False,
             np.zeros((0, 3)), 0, 1, 4, inner_kernel.new_diagnostics(),
         )

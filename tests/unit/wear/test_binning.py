@@ -45,11 +45,12 @@ def test_uniform_power_over_whole_revolutions_gives_uniform_density():
     np.testing.assert_allclose(density, power, rtol=1e-9)
 
 
-def test_energy_is_split_by_the_crossing_times_on_a_curved_trajectory():
-    # Angle quadratic and power linear in time within the step: the Hermite interpolants
-    # are exact for them, so the split must equal the exact one from the crossing times.
-    h = 2e-3
-    a0, a_rate, a_acc = 0.3, 60.0, 4000.0  # rad, rad/s, rad/s^2
+def _curved_step_error(h):
+    """Max error [J] of the binned split of one curved step against the exact split."""
+    # Start so that a bin boundary is crossed a quarter into the step for every h: the
+    # split error then scales with h alone.
+    a_rate, a_acc = 60.0, 4000.0  # rad/s, rad/s^2 (strong acceleration)
+    a0 = 4.5 * SPACING - 0.25 * a_rate * h
     p0, p_slope = 20.0, 3000.0  # W, W/s
 
     def angle(t):
@@ -64,17 +65,25 @@ def test_energy_is_split_by_the_crossing_times_on_a_curved_trajectory():
     times = [0.0]
     first, last = math.floor(angle(0) / SPACING + 0.5), math.floor(angle(h) / SPACING + 0.5)
     for k in range(first, last):
-        boundary = (k + 0.5) * SPACING
-        # 0.5 a_acc t^2 + a_rate t + (a0 - boundary) = 0, positive root
-        c = a0 - boundary
+        c = a0 - (k + 0.5) * SPACING  # crossing: 0.5 a_acc t^2 + a_rate t + c = 0
         times.append((-a_rate + math.sqrt(a_rate**2 - 2 * a_acc * c)) / a_acc)
     times.append(h)
     for index, (t0, t1) in enumerate(zip(times[:-1], times[1:])):
         exact[(first + index) % N] += work(t1) - work(t0)
-    assert np.count_nonzero(bins) >= 2  # the step really crosses boundaries
-    # Exact up to the Newton iteration's and rounding's 1e-15 relative.
-    np.testing.assert_allclose(bins, exact, rtol=1e-12, atol=1e-16)
-    assert bins.sum() == pytest.approx(work(h), rel=1e-14)
+    assert np.count_nonzero(exact) >= 2  # the step really crosses boundaries
+    assert bins.sum() == pytest.approx(work(h), rel=1e-13)  # energy is conserved exactly
+    return np.max(np.abs(bins - exact)), work(h)
+
+
+def test_energy_split_on_a_curved_trajectory_converges_at_fourth_order():
+    # W(tau) is interpolated by a cubic Hermite in the angle: the split error of one step
+    # is O(h^4) of its energy (the dense output's order), so halving h gains ~16x.
+    results = [_curved_step_error(h) for h in (2e-3, 1e-3, 5e-4)]
+    errors = np.array([error for error, _ in results])
+    error_1ms, energy_1ms = results[1]
+    assert error_1ms < 1e-5 * energy_1ms  # a 1 ms step (the benchmark's) with 7 % rate change
+    ratios = errors[:-1] / errors[1:]
+    assert np.all(ratios > 12), (errors, ratios)  # observed order > 3.6
 
 
 def test_slow_reference_quadrature_agrees():

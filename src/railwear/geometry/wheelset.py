@@ -242,6 +242,8 @@ class WheelsetGeometry:
             "m", "contact point on the rail, lateral coordinate in the rail profile's file coordinates")
         add("track_y", stack(lambda n, r, s: sign[n] * r[:, K.C_Y]), "m",
             "contact point lateral position in track coordinates (right +)")
+        add("track_z", stack(lambda n, r, s: self._rail_z(s, r[:, K.C_Y])), "m",
+            "contact point height in track coordinates (downward, 0 = rail-top level)")
         add("contact_x", stack(lambda n, r, s: r[:, K.C_X]), "m",
             "contact point longitudinal position relative to its wheel centre (yaw lead), along the track")
         add("contact_angle", stack(lambda n, r, s: np.arctan(-r[:, K.C_RSLOPE])), "rad",

@@ -75,7 +75,7 @@ def exact_circles(y):
         n = (np.array([B_RAIL, R_RAIL]) - w) / (R_WHEEL + R_RAIL)  # wheel centre -> rail centre
         contact = np.array([B_RAIL, R_RAIL]) - R_RAIL * n
         u = R_WHEEL * (n[0] * np.cos(ph) + n[1] * np.sin(ph))  # normal in the wheelset frame
-        out[side] = dict(track_y=contact[0], u=u, rho=R0 + np.sqrt(R_WHEEL**2 - u**2) - R_WHEEL)
+        out[side] = dict(track_y=contact[0], track_z=contact[1], u=u, rho=R0 + np.sqrt(R_WHEEL**2 - u**2) - R_WHEEL)
     return phi, out
 
 
@@ -118,6 +118,7 @@ def test_circular_wheel_on_circular_rail_contact_position_and_angle(circles_geom
         sign = 1.0 if side == "right" else -1.0
         assert float(row["wheel_contact"]) == pytest.approx(ex[side]["u"], abs=1e-7)
         assert float(row["track_y"]) == pytest.approx(sign * ex[side]["track_y"], abs=1e-7)
+        assert float(row["track_z"]) == pytest.approx(ex[side]["track_z"], abs=1e-9)
         assert float(row["rolling_radius"]) == pytest.approx(ex[side]["rho"], abs=1e-9)
         assert float(row["rail_curvature_lateral"]) == pytest.approx(1 / R_RAIL, rel=1e-3)
         assert float(row["wheel_curvature_lateral"]) == pytest.approx(1 / R_WHEEL, rel=1e-3)

@@ -285,21 +285,10 @@ class WheelsetGeometry:
         return ds
 
     def _rail_z(self, side: _Side, y_local):
-        y_local = np.asarray(y_local, dtype=float)
-        out = np.full(y_local.shape, np.nan)
-        ok = np.isfinite(y_local)
-        if ok.any():
-            out[ok] = np.interp(y_local[ok], side.y0r + side.hr * np.arange(side.zr.size), side.zr)
-        return out
-
-    def jumps(self, table: xr.Dataset | None = None, threshold: float = 0.3e-3) -> list["Jump"]:
-        """Contact-point jumps in ``table`` (default: the default table), see :func:`find_jumps`."""
-        return find_jumps(self, self.table() if table is None else table, threshold)
-
-    def flange_contact_onset(self, side: str = "right", angle: float = math.radians(45.0),
-                             table: xr.Dataset | None = None) -> float:
-        """Shift [m] where flange contact (contact angle > ``angle``) starts, by bisection."""
-        return flange_contact_onset(self.table() if table is None else table, side, angle, geometry=self)
+        """Rail height (local frame, downward) at local lateral positions, by the kernels'
+        cubic Hermite interpolation of the sampled rail."""
+        y_local = np.atleast_1d(np.asarray(y_local, dtype=float))
+        return np.array([K.hermite(side.y0r, side.hr, side.zr, side.dzr, v)[0] for v in y_local])
 
     # ------------------------------------------------------------------ distance function
     def distance_function(self, y: float, side: str = "right", roll: float | None = None, yaw: float = 0.0):

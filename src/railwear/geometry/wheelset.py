@@ -288,7 +288,15 @@ class WheelsetGeometry:
         """Rail height (local frame, downward) at local lateral positions, by the kernels'
         cubic Hermite interpolation of the sampled rail."""
         y_local = np.atleast_1d(np.asarray(y_local, dtype=float))
-        return np.array([K.hermite(side.y0r, side.hr, side.zr, side.dzr, v)[0] for v in y_local])
+        f, df, h = side.zr, side.dzr, side.hr
+        s = (y_local - side.y0r) / h
+        out = np.full(s.shape, np.nan)
+        ok = np.isfinite(s) & (s >= 0) & (s <= f.size - 1)
+        i = np.minimum(s[ok].astype(int), f.size - 2)
+        t = s[ok] - i
+        out[ok] = ((2 * t**3 - 3 * t**2 + 1) * f[i] + (t**3 - 2 * t**2 + t) * h * df[i]
+                   + (-2 * t**3 + 3 * t**2) * f[i + 1] + (t**3 - t**2) * h * df[i + 1])
+        return out
 
     # ------------------------------------------------------------------ distance function
     def distance_function(self, y: float, side: str = "right", roll: float | None = None, yaw: float = 0.0):

@@ -159,7 +159,7 @@ def plot_step_limit(runs: dict, path, seeded: dict | None = None) -> Path:
     ax.set_ylabel("sawtooth amplitude / node spacing h")
     ax.set_title("node-to-node zigzag (limit dT = h^2 / 2)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="center right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

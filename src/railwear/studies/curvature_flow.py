@@ -34,9 +34,11 @@ copy (x0, y0, x1, y1, ...), so the study runs the schemes unchanged.
   sawtooth grows by |R(-4 courant)| per step, R the scheme's stability polynomial
   (:func:`sawtooth_amplification`).
 
-Plain numpy/scipy, no numba: a front has ~100 nodes, every operation is a vectorised array
-expression of that length and scipy's periodic spline does the redistribution; a jitted
-kernel would not change the study's run time (a few seconds) in any useful way.
+Plain numpy for the curvature, the rate and the diagnostics: a front has ~100 nodes and each
+is one vectorised expression. The redistribution is one numba kernel
+(:func:`redistribute_kernel`, checked against the scipy reference
+:func:`redistribute_reference`) because building scipy's spline costs ~1 ms, i.e. most of a
+step, and the study takes thousands of steps.
 
 Lengths in metres, slow time T in seconds, curvature in 1/m.
 """
@@ -365,7 +367,8 @@ def redistribute_kernel(points, n_new, gauss_points, gauss_weights):
     cumulative = np.empty(n + 1)
     cumulative[0] = 0.0
     for i in range(n):
-        cumulative[i + 1] = cumulative[i] + _segment_arc(points, chords, second, i, chords[i], gauss_points, gauss_weights)
+        arc = _segment_arc(points, chords, second, i, chords[i], gauss_points, gauss_weights)
+        cumulative[i + 1] = cumulative[i] + arc
     total = cumulative[n]
     out = np.empty((n_new, 2))
     segment = 0
@@ -377,7 +380,8 @@ def redistribute_kernel(points, n_new, gauss_points, gauss_weights):
         h = chords[segment]
         t = (target - cumulative[segment]) / length * h
         for _ in range(30):
-            miss = cumulative[segment] + _segment_arc(points, chords, second, segment, t, gauss_points, gauss_weights) - target
+            arc = _segment_arc(points, chords, second, segment, t, gauss_points, gauss_weights)
+            miss = cumulative[segment] + arc - target
             if abs(miss) <= 1e-12 * total:
                 break
             t -= miss / _segment_speed(points, chords, second, segment, t)
@@ -549,7 +553,7 @@ def evolve(
     run.record(time, 0.0, front)
     run.snapshots.append((time, front.copy()))
     values = front.ravel().copy()
-    rate_at_values, info = flow_rate(values)
+    rate_at_values, _ = flow_rate(values)
     run.rate_evaluations += 1
     proposal = courant * float(np.min(node_spacings(front))) ** 2
     for _ in range(max_steps):
@@ -573,6 +577,9 @@ def evolve(
         time = time + result.step if abs(time + result.step - target) > 1e-14 * target else target
         proposal = result.next_step
         new = result.values.reshape(-1, 2)
+        if not np.all(np.isfinite(new)) or polygon_area(new) <= 0.0:
+            run.stopped = f"front lost at T = {time:.6g} s: non-finite or inverted (area <= 0)"
+            break
         try:
             front = redistribute(new) if redistribute_nodes else checked_front(new, "evolve")
         except CurvatureFlowError as error:

@@ -13,6 +13,7 @@ After every outer step the store is rewritten with all rows and a checkpoint, so
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -59,23 +60,28 @@ class Simulation:
     outer_step: float
     angles: np.ndarray
     attrs: dict = field(default_factory=dict)
+    laterals: np.ndarray | None = None
 
 
 def initial_surface_values(config: RunConfig) -> np.ndarray:
+    """Nodal radii of the initial shape; on a tread, the same shape at every lateral node."""
     s = config.surface
     tau = node_angles(s.nodes)
     if s.initial == "trough":
-        return trough_radius(tau, s.nominal_radius, s.trough_depth, s.trough_half_width, s.trough_centre)
-    if s.initial == "harmonic":
-        return harmonic_radius(tau, s.nominal_radius, s.harmonic_amplitude, s.harmonic_order)
-    return np.full(s.nodes, s.nominal_radius)
+        values = trough_radius(tau, s.nominal_radius, s.trough_depth, s.trough_half_width, s.trough_centre)
+    elif s.initial == "harmonic":
+        values = harmonic_radius(tau, s.nominal_radius, s.harmonic_amplitude, s.harmonic_order)
+    else:
+        values = np.full(s.nodes, s.nominal_radius)
+    if s.representation == "tread":
+        return np.tile(values, (s.lateral_nodes, 1))
+    return values
 
 
 def build_simulation(config: RunConfig) -> Simulation:
     """Assemble the parts of a run from its validated config."""
     values = initial_surface_values(config)
-    options = {"order": config.surface.order} if config.surface.representation == "trigonometric" else {}
-    surface = make_surface(config.surface.representation, values, **options)
+    surface = make_surface(config.surface.representation, values, **config.surface.options)
     parameters = DiskParameters(**config.model.model_dump(exclude={"name"}))
     model = DiskModel(parameters, characteristic_radius=config.surface.nominal_radius)
     inner = InnerSettings(
@@ -97,6 +103,8 @@ def build_simulation(config: RunConfig) -> Simulation:
         "config_toml": config.to_toml(),
         "model": model.name,
         "slow_time_unit": "1e6 s",
+        "surface_representation": config.surface.representation,
+        "surface_options": json.dumps(config.surface.options),
     }
     return Simulation(
         initial_values=values,
@@ -107,6 +115,7 @@ def build_simulation(config: RunConfig) -> Simulation:
         outer_step=o.step,
         angles=node_angles(config.surface.nodes),
         attrs=attrs,
+        laterals=(surface.lateral_positions if config.surface.representation == "tread" else None),
     )
 
 
@@ -169,7 +178,8 @@ class Driver:
     def _row(self, slow_time: float, evaluation: Evaluation, rate: np.ndarray) -> dict:
         r = evaluation.result
         values = evaluation.values
-        order, amplitude, phase = dominant_order(values)
+        # On a tread the orders are those of the laterally averaged radius.
+        order, amplitude, phase = dominant_order(values.mean(axis=0) if values.ndim == 2 else values)
         if self.first_running_means is None:
             self.first_running_means = r.running_means
         return {

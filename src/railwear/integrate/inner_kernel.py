@@ -21,6 +21,7 @@ from numba import njit
 from railwear.models.base import (
     AUX_CONTACT_ANGLE,
     AUX_CONTACT_ANGLE_RATE,
+    AUX_LATERAL_POSITION,
     AUX_NORMAL_FORCE,
     AUX_POWER,
     N_AUX,
@@ -31,7 +32,8 @@ from railwear.integrate.tableaux import (
     DP_A61, DP_A62, DP_A63, DP_A64, DP_A65, DP_B1, DP_B3, DP_B4, DP_B5, DP_B6,
     DP_C2, DP_C3, DP_C4, DP_C5, DP_E1, DP_E3, DP_E4, DP_E5, DP_E6, DP_E7, METHOD_DOPRI5,
 )
-from railwear.wear.binning import bin_step_energy, crossing_fraction
+from railwear.surfaces.kernels import TREAD
+from railwear.wear.binning import bin_step_energy, bin_step_energy_tread, crossing_fraction
 
 # Status codes.
 REACHED_TARGET = 0
@@ -69,46 +71,62 @@ def new_diagnostics() -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _dopri5_attempt(model_id, params, kind, coefficients, t, h, y, k1, k2, k3, k4, k5, k6, k7,
-                    a2, a3, a4, a5, a6, a7, y_stage):
-    """Stages 2..7 of Dormand-Prince 5(4); y_stage ends as the new state, k7 = f(new)."""
+def _stage_input(method, stage, h, y, k, y_stage):
+    """y_stage = y + h sum_m a[stage, m] k[m] for Dormand-Prince 5(4) or RK4 (constants)."""
     n = y.shape[0]
-    for j in range(n):
-        y_stage[j] = y[j] + h * DP_A21 * k1[j]
-    evaluate(model_id, t + DP_C2 * h, y_stage, params, kind, coefficients, k2, a2)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (DP_A31 * k1[j] + DP_A32 * k2[j])
-    evaluate(model_id, t + DP_C3 * h, y_stage, params, kind, coefficients, k3, a3)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (DP_A41 * k1[j] + DP_A42 * k2[j] + DP_A43 * k3[j])
-    evaluate(model_id, t + DP_C4 * h, y_stage, params, kind, coefficients, k4, a4)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (DP_A51 * k1[j] + DP_A52 * k2[j] + DP_A53 * k3[j] + DP_A54 * k4[j])
-    evaluate(model_id, t + DP_C5 * h, y_stage, params, kind, coefficients, k5, a5)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (DP_A61 * k1[j] + DP_A62 * k2[j] + DP_A63 * k3[j] + DP_A64 * k4[j] + DP_A65 * k5[j])
-    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k6, a6)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (DP_B1 * k1[j] + DP_B3 * k3[j] + DP_B4 * k4[j] + DP_B5 * k5[j] + DP_B6 * k6[j])
-    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k7, a7)
+    if method == METHOD_DOPRI5:
+        if stage == 1:
+            for j in range(n):
+                y_stage[j] = y[j] + h * DP_A21 * k[0, j]
+        elif stage == 2:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (DP_A31 * k[0, j] + DP_A32 * k[1, j])
+        elif stage == 3:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (DP_A41 * k[0, j] + DP_A42 * k[1, j] + DP_A43 * k[2, j])
+        elif stage == 4:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (DP_A51 * k[0, j] + DP_A52 * k[1, j] + DP_A53 * k[2, j] + DP_A54 * k[3, j])
+        elif stage == 5:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (DP_A61 * k[0, j] + DP_A62 * k[1, j] + DP_A63 * k[2, j]
+                                         + DP_A64 * k[3, j] + DP_A65 * k[4, j])
+        else:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (DP_B1 * k[0, j] + DP_B3 * k[2, j] + DP_B4 * k[3, j]
+                                         + DP_B5 * k[4, j] + DP_B6 * k[5, j])
+    else:
+        if stage == 1:
+            for j in range(n):
+                y_stage[j] = y[j] + 0.5 * h * k[0, j]
+        elif stage == 2:
+            for j in range(n):
+                y_stage[j] = y[j] + 0.5 * h * k[1, j]
+        elif stage == 3:
+            for j in range(n):
+                y_stage[j] = y[j] + h * k[2, j]
+        else:
+            for j in range(n):
+                y_stage[j] = y[j] + h * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j]) / 6.0
 
 
 @njit(cache=True, inline="always")
-def _rk4_attempt(model_id, params, kind, coefficients, t, h, y, k1, k2, k3, k4, k7, a2, a3, a4, a7, y_stage):
-    """Classical RK4; y_stage ends as the new state, k7 = f(new) (the next step's k1)."""
-    n = y.shape[0]
-    for j in range(n):
-        y_stage[j] = y[j] + 0.5 * h * k1[j]
-    evaluate(model_id, t + 0.5 * h, y_stage, params, kind, coefficients, k2, a2)
-    for j in range(n):
-        y_stage[j] = y[j] + 0.5 * h * k2[j]
-    evaluate(model_id, t + 0.5 * h, y_stage, params, kind, coefficients, k3, a3)
-    for j in range(n):
-        y_stage[j] = y[j] + h * k3[j]
-    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k4, a4)
-    for j in range(n):
-        y_stage[j] = y[j] + h * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
-    evaluate(model_id, t + h, y_stage, params, kind, coefficients, k7, a7)
+def _attempt(model_id, params, kind, coefficients, method, t, h, y, k, stage_aux, y_new):
+    """All stages of one step; k[0] holds f(t, y) on entry. On return y_new is the new
+    state and k[last], stage_aux[last] hold f and aux there (the next step's first stage).
+
+    One call site of ``evaluate`` in a loop: the model is compiled into the integrator
+    once, not once per stage (which multiplied LLVM's compile time).
+    """
+    last = 6 if method == METHOD_DOPRI5 else 4
+    for stage in range(1, last + 1):
+        _stage_input(method, stage, h, y, k, y_new)
+        if method == METHOD_DOPRI5:
+            offset = (0.0, DP_C2, DP_C3, DP_C4, DP_C5, 1.0, 1.0)[stage]
+        else:
+            offset = (0.0, 0.5, 0.5, 1.0, 1.0)[stage]
+        evaluate(model_id, t + offset * h, y_new, params, kind, coefficients, k[stage], stage_aux[stage])
+    return last
 
 
 @njit(cache=True)
@@ -148,20 +166,8 @@ def integrate_chunk(
     (t, y[trace_displacement], y[trace_velocity]) at accepted steps.
     """
     n = y.shape[0]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    k5 = np.empty(n)
-    k6 = np.empty(n)
-    k7 = np.empty(n)
-    a1 = np.empty(N_AUX)
-    a2 = np.empty(N_AUX)
-    a3 = np.empty(N_AUX)
-    a4 = np.empty(N_AUX)
-    a5 = np.zeros(N_AUX)
-    a6 = np.zeros(N_AUX)
-    a7 = np.empty(N_AUX)
+    k = np.zeros((7, n))  # stage derivatives; k[last] = f at the new point
+    stage_aux = np.zeros((7, N_AUX))
     y_new = np.empty(n)
     dopri5 = method == METHOD_DOPRI5
     adaptive = adaptive and dopri5
@@ -176,7 +182,7 @@ def integrate_chunk(
     lowest_normal = diagnostics[D_MIN_NORMAL]
     highest_normal = diagnostics[D_MAX_NORMAL]
     status = REACHED_TIME
-    evaluate(model_id, t, y, params, surface_kind, surface_coefficients, k1, a1)
+    evaluate(model_id, t, y, params, surface_kind, surface_coefficients, k[0], stage_aux[0])
     if h <= 0.0:
         h = 1e-5
     if h > h_max:
@@ -197,21 +203,16 @@ def integrate_chunk(
             h_natural = h
             h = t_stop - t
             final_time_step = True
-        if dopri5:
-            _dopri5_attempt(model_id, params, surface_kind, surface_coefficients, t, h, y,
-                            k1, k2, k3, k4, k5, k6, k7, a2, a3, a4, a5, a6, a7, y_new)
-            evaluations += 6
-        else:
-            _rk4_attempt(model_id, params, surface_kind, surface_coefficients, t, h, y,
-                         k1, k2, k3, k4, k7, a2, a3, a4, a7, y_new)
-            evaluations += 4
+        last = _attempt(model_id, params, surface_kind, surface_coefficients, method, t, h, y, k, stage_aux, y_new)
+        evaluations += last
         # Error control.
         error_norm = 0.0
         finite = True
         if adaptive:
             acc_sq = 0.0
             for j in range(n):
-                err = h * (DP_E1 * k1[j] + DP_E3 * k3[j] + DP_E4 * k4[j] + DP_E5 * k5[j] + DP_E6 * k6[j] + DP_E7 * k7[j])
+                err = h * (DP_E1 * k[0, j] + DP_E3 * k[2, j] + DP_E4 * k[3, j] + DP_E5 * k[4, j]
+                           + DP_E6 * k[5, j] + DP_E7 * k[6, j])
                 scale = atol[j] + rtol * max(abs(y[j]), abs(y_new[j]))
                 ratio = err / scale
                 acc_sq += ratio * ratio
@@ -238,15 +239,17 @@ def integrate_chunk(
                 break
             continue
         # Land exactly on the target angle: shorten the step and redo it.
-        angle0 = a1[AUX_CONTACT_ANGLE]
-        angle1 = a7[AUX_CONTACT_ANGLE]
+        angle0 = stage_aux[0, AUX_CONTACT_ANGLE]
+        angle1 = stage_aux[last, AUX_CONTACT_ANGLE]
+        rate0 = stage_aux[0, AUX_CONTACT_ANGLE_RATE]
+        rate1 = stage_aux[last, AUX_CONTACT_ANGLE_RATE]
         reached = False
         if angle1 >= target_angle:
             if angle1 - target_angle <= ANGLE_TOLERANCE or landing_attempts >= MAX_LANDING_ATTEMPTS:
                 reached = True
             else:
                 theta = crossing_fraction(
-                    target_angle, angle0, a1[AUX_CONTACT_ANGLE_RATE] * h, angle1, a7[AUX_CONTACT_ANGLE_RATE] * h
+                    target_angle, angle0, rate0 * h, angle1, rate1 * h
                 )
                 if not closing_in:
                     h_natural = h
@@ -257,21 +260,29 @@ def integrate_chunk(
                 continue
         # Accept the step: energy by the method's own quadrature of P (augmented state).
         if dopri5:
-            energy = h * (DP_B1 * a1[AUX_POWER] + DP_B3 * a3[AUX_POWER] + DP_B4 * a4[AUX_POWER]
-                          + DP_B5 * a5[AUX_POWER] + DP_B6 * a6[AUX_POWER])
-            min_normal = min(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
-                             a4[AUX_NORMAL_FORCE], a5[AUX_NORMAL_FORCE], a6[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
-            max_normal = max(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
-                             a4[AUX_NORMAL_FORCE], a5[AUX_NORMAL_FORCE], a6[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
+            energy = h * (DP_B1 * stage_aux[0, AUX_POWER] + DP_B3 * stage_aux[2, AUX_POWER]
+                          + DP_B4 * stage_aux[3, AUX_POWER] + DP_B5 * stage_aux[4, AUX_POWER]
+                          + DP_B6 * stage_aux[5, AUX_POWER])
         else:
-            energy = h * (a1[AUX_POWER] + 2.0 * a2[AUX_POWER] + 2.0 * a3[AUX_POWER] + a4[AUX_POWER]) / 6.0
-            min_normal = min(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
-                             a4[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
-            max_normal = max(a1[AUX_NORMAL_FORCE], a2[AUX_NORMAL_FORCE], a3[AUX_NORMAL_FORCE],
-                             a4[AUX_NORMAL_FORCE], a7[AUX_NORMAL_FORCE])
+            energy = h * (stage_aux[0, AUX_POWER] + 2.0 * stage_aux[1, AUX_POWER]
+                          + 2.0 * stage_aux[2, AUX_POWER] + stage_aux[3, AUX_POWER]) / 6.0
+        min_normal = stage_aux[0, AUX_NORMAL_FORCE]
+        max_normal = min_normal
+        for stage in range(1, last + 1):
+            value = stage_aux[stage, AUX_NORMAL_FORCE]
+            if value < min_normal:
+                min_normal = value
+            if value > max_normal:
+                max_normal = value
+        power0 = stage_aux[0, AUX_POWER]
+        power1 = stage_aux[last, AUX_POWER]
         if collect:
-            bin_step_energy(energy_bins, angle0, a1[AUX_CONTACT_ANGLE_RATE], angle1, a7[AUX_CONTACT_ANGLE_RATE],
-                            energy, a1[AUX_POWER], a7[AUX_POWER], h)
+            if surface_kind == TREAD:
+                bin_step_energy_tread(energy_bins, surface_coefficients, angle0, rate0, angle1, rate1, energy,
+                                      power0, power1, h, stage_aux[0, AUX_LATERAL_POSITION],
+                                      stage_aux[last, AUX_LATERAL_POSITION])
+            else:
+                bin_step_energy(energy_bins, angle0, rate0, angle1, rate1, energy, power0, power1, h)
             energy_total += energy
         if min_normal < lowest_normal:
             lowest_normal = min_normal
@@ -280,9 +291,9 @@ def integrate_chunk(
         t = t_stop if final_time_step else t + h
         for j in range(n):
             y[j] = y_new[j]
-            k1[j] = k7[j]
+            k[0, j] = k[last, j]
         for j in range(N_AUX):
-            a1[j] = a7[j]
+            stage_aux[0, j] = stage_aux[last, j]
         steps += 1
         accepted += 1
         if trace_count < trace.shape[0]:

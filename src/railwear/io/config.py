@@ -26,7 +26,9 @@ class _Section(BaseModel):
 
 
 class ModelConfig(DiskParameters):
-    """[model]: the dynamical model and its parameters (SI)."""
+    """[model]: the dynamical model and its parameters (SI); variants are its options:
+    frozen_normal_force (Fig. 11), lateral (q4, eq. 24-25, with impulse_*; needs the
+    'tread' surface for a 2-D wear pattern), ground_irregularity (wavy ground, Fig. 14)."""
 
     name: Literal["disk"] = "disk"
 
@@ -34,8 +36,12 @@ class ModelConfig(DiskParameters):
 class SurfaceConfig(_Section):
     """[surface]: the wear-evolving wheel surface and its initial shape."""
 
-    representation: Literal["bspline", "trigonometric"] = "bspline"
+    representation: Literal["bspline", "trigonometric", "tread"] = "bspline"
     nodes: int = Field(1024, ge=16, le=1_048_576, description="angular grid size n")
+    lateral_nodes: int = Field(9, ge=1, le=1024, description="tread: lateral grid size")
+    lateral_min: float = Field(-0.02, description="tread: lateral position of the first node [m]")
+    lateral_spacing: float = Field(0.005, gt=0, description="tread: lateral node spacing [m]")
+    patch_width: float = Field(0.01, gt=0, description="tread: lateral width of the contact patch [m]")
     order: int = Field(10, ge=0, description="trigonometric polynomial order N")
     nominal_radius: float = Field(0.5, gt=0, description="R0 [m]")
     initial: Literal["trough", "round", "harmonic"] = "trough"
@@ -44,6 +50,16 @@ class SurfaceConfig(_Section):
     trough_centre: float = Field(math.pi, description="trough centre angle [rad]")
     harmonic_order: int = Field(8, ge=1, description="n of a harmonic initial shape")
     harmonic_amplitude: float = Field(1e-6, ge=0, description="eps [m] of a harmonic initial shape")
+
+    @property
+    def options(self) -> dict:
+        """Keyword options of the surface class for this representation."""
+        if self.representation == "trigonometric":
+            return {"order": self.order}
+        if self.representation == "tread":
+            return {"lateral_min": self.lateral_min, "lateral_spacing": self.lateral_spacing,
+                    "patch_width": self.patch_width}
+        return {}
 
     @model_validator(mode="after")
     def _order_fits_grid(self):
@@ -104,6 +120,12 @@ class RunConfig(_Section):
     collection: CollectionConfig = CollectionConfig()
     outer: OuterConfig = OuterConfig()
     wear: WearConfig = WearConfig()
+
+    @model_validator(mode="after")
+    def _tread_for_lateral_wear(self):
+        if self.surface.representation == "tread" and not self.model.lateral:
+            raise ValueError("surface.representation = 'tread' needs model.lateral = true (the contact moves on the tread with q4)")
+        return self
 
     def to_toml(self) -> str:
         """The config as TOML text (stored with every result)."""

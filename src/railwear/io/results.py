@@ -88,24 +88,32 @@ def _stack(rows: list[dict], name: str, width: int | None) -> np.ndarray:
     return out
 
 
-def build_dataset(run: StoredRun, angles: np.ndarray) -> xr.Dataset:
-    """Assemble the Dataset from rows (dicts of arrays/floats) and the checkpoint."""
+def build_dataset(run: StoredRun, angles: np.ndarray, laterals: np.ndarray | None = None) -> xr.Dataset:
+    """Assemble the Dataset from rows (dicts of arrays/floats) and the checkpoint.
+
+    Surface fields are (step, angle), or (step, lateral, angle) on a tread.
+    """
     rows = run.rows
     widths = {
-        "angle": angles.size,
         "check": max([1] + [np.size(r["checks_window"]) for r in rows]),
         "sample": max([1] + [np.size(r["trace_time"]) for r in rows]),
     }
+    two_d = np.ndim(rows[0]["radius"]) == 2 if rows else False
+    surface_dims = ("lateral", "angle") if two_d else ("angle",)
     data_vars = {}
     for name, (dims, units, description) in STEP_VARIABLES.items():
-        stacked = _stack(rows, name, widths[dims[0]] if dims else None)
+        if dims == ("angle",):
+            stacked = np.array([np.asarray(r[name], dtype=np.float64) for r in rows])
+            dims = surface_dims
+        else:
+            stacked = _stack(rows, name, widths[dims[0]] if dims else None)
         data_vars[name] = (("step",) + dims, stacked, {"units": units, "description": description})
     cp = run.checkpoint
-    data_vars["next_radius"] = (("angle",), cp.values, {"units": "m", "description": "checkpoint: surface to continue from"})
+    data_vars["next_radius"] = (surface_dims, cp.values, {"units": "m", "description": "checkpoint: surface to continue from"})
     data_vars["dynamic_state"] = (("state",), cp.dynamic_y, {"description": "checkpoint: model state to continue from"})
     if run.first_running_means is not None and run.first_running_means.size:
         data_vars["first_running_means"] = (
-            ("first_check", "angle"),
+            ("first_check",) + surface_dims,
             run.first_running_means,
             {"units": "W", "description": "running means of P_bar at each monitor check of the first collection"},
         )
@@ -119,11 +127,14 @@ def build_dataset(run: StoredRun, angles: np.ndarray) -> xr.Dataset:
         finished=int(cp.finished),
         life=cp.life,
     )
-    return xr.Dataset(
-        data_vars,
-        coords={"angle": ("angle", angles, {"units": "rad", "description": "surface angle tau of the nodes"})},
-        attrs=attrs,
-    )
+    coords = {"angle": ("angle", angles, {"units": "rad", "description": "surface angle tau of the nodes"})}
+    if two_d:
+        if laterals is None:
+            lateral = json.loads(attrs.get("surface_options", "{}"))
+            laterals = lateral.get("lateral_min", 0.0) + lateral.get("lateral_spacing", 1.0) * np.arange(
+                np.shape(rows[0]["radius"])[0])
+        coords["lateral"] = ("lateral", np.asarray(laterals), {"units": "m", "description": "lateral position y on the tread"})
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
 class ResultsStore:
@@ -209,7 +220,7 @@ class ResultsStore:
     def consolidate(self, run: StoredRun | None = None) -> Path:
         """Rebuild results.nc from ``run`` (the caller's rows in memory) or from the journal."""
         run = self.load() if run is None else run
-        nodes = run.rows[0]["radius"].size
+        nodes = np.shape(run.rows[0]["radius"])[-1]
         dataset = build_dataset(run, 2.0 * math.pi * np.arange(nodes) / nodes)
         temporary = self.path.with_suffix(".nc.tmp")
         dataset.to_netcdf(temporary, engine="scipy", format="NETCDF3_64BIT")

@@ -28,7 +28,8 @@ Aux layout written by every kernel (``N_AUX`` entries)
 ------------------------------------------------------
 ``AUX_POWER`` frictional power P >= 0 [W]; ``AUX_NORMAL_FORCE`` F_N [N];
 ``AUX_CONTACT_ANGLE`` surface angle in contact, unwrapped [rad];
-``AUX_CONTACT_ANGLE_RATE`` its time derivative [rad/s] (> 0 when rolling forward).
+``AUX_CONTACT_ANGLE_RATE`` its time derivative [rad/s] (> 0 when rolling forward);
+``AUX_LATERAL_POSITION`` lateral position of the contact on the surface [m] (0 if none).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ AUX_POWER = 0
 AUX_NORMAL_FORCE = 1
 AUX_CONTACT_ANGLE = 2
 AUX_CONTACT_ANGLE_RATE = 3
-N_AUX = 4
+AUX_LATERAL_POSITION = 4
+N_AUX = 5
 
 
 class ModelError(ValueError):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from railwear.models import disk_kernel
 from railwear.models.base import DynamicalModel, ModelError
@@ -35,6 +35,35 @@ class DiskParameters(BaseModel):
     frozen_normal_force: bool = Field(
         False, description="friction uses the static load -(F_G + m g) instead of F_N (Fig. 11)"
     )
+    lateral: bool = Field(False, description="add the lateral degree of freedom q4 (eq. 24-25)")
+    lateral_stiffness: float = Field(4147.0, ge=0, description="k4 [N/m] (eq. 24)")
+    lateral_damping: float = Field(0.0, ge=0, description="d4 [N s/m] (eq. 25: 514)")
+    initial_lateral: float = Field(0.0, description="q4 at the start [m]")
+    impulse_std: float = Field(0.0, ge=0, description="standard deviation of the random lateral force f4 [N] (Fig. 15: 3000)")
+    impulse_interval: float = Field(0.1, gt=0, description="one f4 pulse starts every interval [s]")
+    impulse_duration: float = Field(1e-3, gt=0, description="length of one f4 pulse [s]")
+    impulse_seed: int = Field(0, ge=0, description="seed of f4")
+    ground_irregularity: float = Field(0.0, ge=0, description="standard deviation of the ground height z(x) [m] (0: ideal track)")
+    ground_wavelength_min: float = Field(0.1, gt=0, description="shortest wavelength of z(x) [m]")
+    ground_wavelength_max: float = Field(2.0, gt=0, description="longest wavelength of z(x) [m]")
+    ground_harmonics: int = Field(32, ge=1, le=4096, description="number of random harmonics in z(x)")
+    ground_period: float = Field(3000.0, gt=0, description="z(x) repeats after this distance [m]")
+    ground_seed: int = Field(0, ge=0, description="seed of z(x)")
+
+    @model_validator(mode="after")
+    def _ground_band(self):
+        if self.ground_wavelength_max < self.ground_wavelength_min:
+            raise ValueError(
+                f"ground_wavelength_max ({self.ground_wavelength_max} m) must be >= "
+                f"ground_wavelength_min ({self.ground_wavelength_min} m)"
+            )
+        if self.impulse_duration > self.impulse_interval:
+            raise ValueError(
+                f"impulse_duration ({self.impulse_duration} s) must be <= impulse_interval ({self.impulse_interval} s)"
+            )
+        if self.ground_period < self.ground_wavelength_max:
+            raise ValueError(f"ground_period ({self.ground_period} m) must be >= ground_wavelength_max")
+        return self
 
     @field_validator("moment")
     @classmethod
@@ -51,8 +80,29 @@ class DiskParameters(BaseModel):
             raise ModelError(f"load {self.load} N and weight give no downward force ({value} N)")
         return value
 
+    def ground_harmonics_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(wavenumbers [rad/m], amplitudes [m], phases [rad]) of z(x); empty when ideal.
+
+        z(x) = sum_i a_i cos(k_i x + phi_i): distinct harmonics of the base length
+        ``ground_period`` drawn at random within the wavelength band, equal amplitudes
+        giving the requested standard deviation, random phases; seeded, so a case is
+        reproducible, and periodic in x, so the travelled distance can be rebased.
+        """
+        if self.ground_irregularity == 0.0:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        rng = np.random.default_rng(self.ground_seed)
+        lowest = max(1, math.ceil(self.ground_period / self.ground_wavelength_max))
+        highest = max(lowest, math.floor(self.ground_period / self.ground_wavelength_min))
+        count = min(self.ground_harmonics, highest - lowest + 1)
+        orders = np.sort(rng.choice(np.arange(lowest, highest + 1), size=count, replace=False))
+        wavenumbers = 2.0 * math.pi * orders / self.ground_period
+        amplitudes = np.full(count, self.ground_irregularity * math.sqrt(2.0 / count))
+        phases = rng.uniform(0.0, 2.0 * math.pi, count)
+        return wavenumbers, amplitudes, phases
+
     def to_array(self) -> np.ndarray:
-        array = np.empty(disk_kernel.N_PARAMS)
+        wavenumbers, amplitudes, phases = self.ground_harmonics_table()
+        array = np.empty(disk_kernel.N_PARAMS + 3 * wavenumbers.size)
         array[disk_kernel.P_K] = self.contact_stiffness
         array[disk_kernel.P_D] = self.contact_damping
         array[disk_kernel.P_MU] = self.friction_slope
@@ -63,6 +113,19 @@ class DiskParameters(BaseModel):
         array[disk_kernel.P_G] = self.gravity
         array[disk_kernel.P_MOMENT] = self.moment
         array[disk_kernel.P_FROZEN] = 1.0 if self.frozen_normal_force else 0.0
+        array[disk_kernel.P_LATERAL_STIFFNESS] = self.lateral_stiffness
+        array[disk_kernel.P_LATERAL_DAMPING] = self.lateral_damping
+        array[disk_kernel.P_IMPULSE_STD] = self.impulse_std
+        array[disk_kernel.P_IMPULSE_INTERVAL] = self.impulse_interval
+        array[disk_kernel.P_IMPULSE_DURATION] = self.impulse_duration
+        array[disk_kernel.P_IMPULSE_SEED] = float(self.impulse_seed)
+        array[disk_kernel.P_GROUND_PERIOD] = self.ground_period
+        array[disk_kernel.P_GROUND_COUNT] = float(wavenumbers.size)
+        n = wavenumbers.size
+        base = disk_kernel.N_PARAMS
+        array[base : base + n] = wavenumbers
+        array[base + n : base + 2 * n] = amplitudes
+        array[base + 2 * n : base + 3 * n] = phases
         return array
 
 
@@ -90,41 +153,36 @@ def steady_state(params: DiskParameters, nominal_radius: float) -> dict:
 
 
 class DiskModel(DynamicalModel):
-    """Disk wheel on flat ground; the surface is a periodic radius function r(tau)."""
+    """Disk wheel on flat (or wavy) ground; the surface is r(tau), or r(tau, y) with q4."""
 
     model_id = DISK
     name = "disk"
-    state_names = ("q1", "q2", "q3", "dq1", "dq2", "dq3")
-    state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s")
-    phase_portrait = (1, 4)
 
     def __init__(self, parameters: DiskParameters | None = None, characteristic_radius: float = 0.5):
         self.parameters = parameters or DiskParameters()
         self.characteristic_radius = characteristic_radius
+        if self.parameters.lateral:
+            self.state_names = ("q1", "q2", "q3", "q4", "dq1", "dq2", "dq3", "dq4")
+            self.state_units = ("m", "m", "rad", "m", "m/s", "m/s", "rad/s", "m/s")
+            self.phase_portrait = (1, 5)
+        else:
+            self.state_names = ("q1", "q2", "q3", "dq1", "dq2", "dq3")
+            self.state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s")
+            self.phase_portrait = (1, 4)
+        self._half = len(self.state_names) // 2
+        self._parameter_array = self.parameters.to_array()
 
     def parameter_array(self) -> np.ndarray:
-        return self.parameters.to_array()
+        return self._parameter_array.copy()
 
     def initial_state(self, surface) -> np.ndarray:
         """Round-wheel steady state at the surface's mean radius, tau = 0 in contact."""
         nominal = float(np.mean(surface.values))
         state = steady_state(self.parameters, nominal)
+        if self.parameters.lateral:
+            return np.array([0.0, state["height"], 0.0, self.parameters.initial_lateral,
+                             state["speed"], 0.0, state["rotation_rate"], 0.0])
         return np.array([0.0, state["height"], 0.0, state["speed"], 0.0, state["rotation_rate"]])
-
-    @property
-    def absolute_tolerance_scale(self) -> np.ndarray:
-        """Characteristic magnitudes of the state components (atol_i = atol * scale_i).
-
-        q2's error matters relative to the wheel size; dq2's error matters through the
-        q2 it integrates to, so its scale is the vertical eigenfrequency times R0 (a
-        tighter dq2 tolerance costs steps without improving anything). q1 never enters
-        the forces.
-        """
-        p = self.parameters
-        radius = self.characteristic_radius
-        omega = self.vertical_eigenfrequency
-        speed = math.sqrt(-p.moment / (radius * p.drag))
-        return np.array([1e6, radius, 2.0 * math.pi, speed, omega * radius, speed / radius])
 
     @property
     def vertical_eigenfrequency(self) -> float:
@@ -138,10 +196,33 @@ class DiskModel(DynamicalModel):
         # An eighth of the vertical period (12 ms for the benchmark).
         return 2.0 * math.pi / self.vertical_eigenfrequency / 8.0
 
+    @property
+    def absolute_tolerance_scale(self) -> np.ndarray:
+        """Characteristic magnitudes of the state components (atol_i = atol * scale_i).
+
+        q2's error matters relative to the wheel size; dq2's error matters through the
+        q2 it integrates to, so its scale is the vertical eigenfrequency times R0 (a
+        tighter dq2 tolerance costs steps without improving anything). q1 never enters
+        the forces (on wavy ground only through z(x), whose wavelengths are >= 0.1 m).
+        q4 is measured against a 10 mm tread scale.
+        """
+        p = self.parameters
+        radius = self.characteristic_radius
+        omega = self.vertical_eigenfrequency
+        speed = math.sqrt(-p.moment / (radius * p.drag))
+        q1_scale = 1e6 if p.ground_irregularity == 0 else 10.0
+        if not p.lateral:
+            return np.array([q1_scale, radius, 2.0 * math.pi, speed, omega * radius, speed / radius])
+        lateral_omega = math.sqrt(max(p.lateral_stiffness, 1.0) / p.mass)
+        return np.array([q1_scale, radius, 2.0 * math.pi, 0.01, speed, omega * radius, speed / radius,
+                         lateral_omega * 0.01])
+
     def rebase_state(self, y: np.ndarray) -> np.ndarray:
-        # q1 is cyclic (forces do not depend on it); q3 only through tau = -q3 mod 2 pi.
+        # q1 enters only through the ground z(x), periodic in ground_period; q3 only
+        # through tau = -q3 mod 2 pi.
         rebased = np.array(y, dtype=np.float64)
-        rebased[0] = 0.0
+        p = self.parameters
+        rebased[0] = rebased[0] % p.ground_period if p.ground_irregularity > 0 else 0.0
         rebased[2] = -((-rebased[2]) % (2.0 * math.pi))
         return rebased
 
@@ -150,11 +231,11 @@ class DiskModel(DynamicalModel):
         # spin rate scales so the rolling speed omega * r is kept.
         moved = np.array(y, dtype=np.float64)
         moved[1] += new_level - old_level
-        moved[5] *= old_level / new_level
+        moved[self._half + 2] *= old_level / new_level
         return moved
 
     def forward_speed(self, y: np.ndarray) -> float:
-        return float(y[3])
+        return float(y[self._half])
 
     def describe(self) -> dict:
         return {"model": self.name, **self.parameters.model_dump()}

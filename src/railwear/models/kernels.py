@@ -2,7 +2,9 @@
 
 Integrators call :func:`evaluate`; adding a model means adding one branch here. A switch
 (instead of passing jitted functions around) keeps numba's on-disk cache valid across
-processes, which the whole-benchmark time target depends on.
+processes, which the whole-benchmark time target depends on. The integrator calls it
+from one call site in its stage loop, so the models are compiled into it once (inlining
+it into eleven written-out stages made LLVM's compile time explode).
 """
 
 from __future__ import annotations

@@ -79,14 +79,29 @@ class PeriodicSurface(ABC):
         """Node angles [rad]."""
         return node_angles(self.n_nodes)
 
+    def power_density(self, energy: np.ndarray, window: float) -> np.ndarray:
+        """P_bar [W] per node from the collected energy per bin [J] over ``window`` [s].
+
+        P_bar = 2 pi E / (d T_sim), d = 2 pi / n: a uniform dissipation P gives P_bar = P.
+        """
+        return self.n_nodes * np.asarray(energy) / window
+
     def with_values(self, values) -> "PeriodicSurface":
         return type(self)(values, **self.options())
 
-    def radius(self, tau) -> np.ndarray:
-        """r(tau) [m] at angles tau [rad] (array-like)."""
-        taus = np.atleast_1d(np.asarray(tau, dtype=np.float64)).ravel()
-        out = kernels.surface_radius_many(self.kind, self.coefficients, taus)
-        return out.reshape(np.shape(tau)) if np.ndim(tau) else out[0]
+    @property
+    def n_lateral(self) -> int:
+        """Lateral nodes (1 for a surface of the angle alone)."""
+        return 1
+
+    def radius(self, tau, lateral=0.0) -> np.ndarray:
+        """r(tau, y) [m] at angles tau [rad] and lateral positions y [m] (broadcast)."""
+        taus, laterals = np.broadcast_arrays(np.asarray(tau, dtype=np.float64), np.asarray(lateral, dtype=np.float64))
+        shape = taus.shape
+        out = kernels.surface_radius_many(
+            self.kind, self.coefficients, np.ascontiguousarray(taus.ravel()), np.ascontiguousarray(laterals.ravel())
+        )
+        return out.reshape(shape) if shape else out[0]
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_nodes={self.n_nodes}, options={self.options()})"
@@ -145,11 +160,71 @@ class TrigonometricSurface(PeriodicSurface):
         return {"order": self.order}
 
 
-SURFACE_CLASSES = {"bspline": PeriodicSplineSurface, "trigonometric": TrigonometricSurface}
+class TreadSurface(PeriodicSurface):
+    """r(tau, y) on a wheel tread: ``values`` of shape (n_lateral, n_angle) [m].
+
+    Row j is the radius on the circle at lateral position y_j = lateral_min + j
+    lateral_spacing [m], a periodic cubic B-spline in tau; between rows Catmull-Rom (C1).
+    ``patch_width`` [m] is the lateral extent of the contact patch over which the wear
+    collector spreads the dissipated energy (paper sec. 2.2, Fig. 5 and 12, 15).
+    """
+
+    kind = kernels.TREAD
+
+    def __init__(self, values, lateral_min: float = -0.02, lateral_spacing: float = 0.005,
+                 patch_width: float = 0.01):
+        array = np.asarray(values, dtype=np.float64)
+        if array.ndim != 2:
+            raise SurfaceError(f"TreadSurface: values must have shape (n_lateral, n_angle), got {array.shape}")
+        for name, value in (("lateral_spacing", lateral_spacing), ("patch_width", patch_width)):
+            if not (math.isfinite(value) and value > 0):
+                raise SurfaceError(f"TreadSurface: {name} must be a positive length in m, got {value!r}")
+        self.lateral_min = float(lateral_min)
+        self.lateral_spacing = float(lateral_spacing)
+        self.patch_width = float(patch_width)
+        rows = [_checked_values(row, f"TreadSurface row {j}") for j, row in enumerate(array)]
+        self.values = np.ascontiguousarray(np.array(rows))
+        self.values.setflags(write=False)
+        header = [self.values.shape[1], self.values.shape[0], self.lateral_min, self.lateral_spacing, self.patch_width]
+        blocks = [PeriodicSplineSurface(row).coefficients for row in self.values]
+        self.coefficients = np.ascontiguousarray(np.concatenate([np.array(header, dtype=np.float64)] + blocks))
+        self.coefficients.setflags(write=False)
+
+    def _coefficients_from_values(self, values):  # pragma: no cover - built in __init__
+        raise NotImplementedError
+
+    @property
+    def n_nodes(self) -> int:
+        return self.values.shape[1]
+
+    @property
+    def n_lateral(self) -> int:
+        return self.values.shape[0]
+
+    @property
+    def lateral_positions(self) -> np.ndarray:
+        """Lateral node positions y_j [m]."""
+        return self.lateral_min + self.lateral_spacing * np.arange(self.n_lateral)
+
+    def power_density(self, energy, window):
+        """P_bar [W] per (lateral, angle) node: 2 pi E / (d T_sim) * w / dy.
+
+        The factor w / dy (patch width over lateral spacing) makes a contact that stays
+        at one lateral position give P_bar = P on the cells its patch covers.
+        """
+        scale = self.n_nodes * self.patch_width / self.lateral_spacing
+        return (scale * np.asarray(energy) / window).reshape(self.values.shape)
+
+    def options(self):
+        return {"lateral_min": self.lateral_min, "lateral_spacing": self.lateral_spacing,
+                "patch_width": self.patch_width}
+
+
+SURFACE_CLASSES = {"bspline": PeriodicSplineSurface, "trigonometric": TrigonometricSurface, "tread": TreadSurface}
 
 
 def make_surface(representation: str, values, **options) -> PeriodicSurface:
-    """Build a surface by representation name ('bspline' or 'trigonometric')."""
+    """Build a surface by representation name ('bspline', 'trigonometric' or 'tread')."""
     try:
         cls = SURFACE_CLASSES[representation]
     except KeyError:

@@ -103,6 +103,36 @@ def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energ
     energy_bins[index] += energy - energy_prev
 
 
+@njit(cache=True)
+def bin_step_energy_tread(energy_bins, surface_coefficients, angle0, angle_rate0, angle1, angle_rate1, energy,
+                          power0, power1, h, lateral0, lateral1):
+    """The 2-D map for a tread surface r(tau, y) (paper Fig. 12, 15).
+
+    ``energy_bins`` is flat, row j (lateral node y_j) holding the angle bins. The step's
+    energy is spread over a patch of width w (from the surface header) centred on the
+    mean lateral contact position; each lateral cell [y_j - dy/2, y_j + dy/2) gets its
+    overlap share (the edge cells also take what falls beyond the grid), and within a
+    row the angular map of :func:`bin_step_energy` applies.
+    """
+    n = int(surface_coefficients[0])
+    n_lateral = int(surface_coefficients[1])
+    lateral_min = surface_coefficients[2]
+    spacing = surface_coefficients[3]
+    width = surface_coefficients[4]
+    centre = 0.5 * (lateral0 + lateral1)
+    low = centre - 0.5 * width
+    high = centre + 0.5 * width
+    for j in range(n_lateral):
+        cell_low = lateral_min + (j - 0.5) * spacing if j > 0 else -math.inf
+        cell_high = lateral_min + (j + 0.5) * spacing if j < n_lateral - 1 else math.inf
+        overlap = min(high, cell_high) - max(low, cell_low)
+        if overlap <= 0.0:
+            continue
+        share = overlap / width
+        bin_step_energy(energy_bins[j * n : (j + 1) * n], angle0, angle_rate0, angle1, angle_rate1,
+                        share * energy, share * power0, share * power1, h)
+
+
 def bin_step_energy_reference(n_bins, angle_of, power_of, t0, t1, samples=200_000):
     """Slow reference: quadrature of P(t) over fine sub-intervals, binned by angle.
 

@@ -146,7 +146,7 @@ class WearCollector:
             chunk = self._advance(surface, y, t, step, t_stop=t + s.warmup, diagnostics=diagnostics)
             t, step = chunk.t, chunk.next_step
             lift_off = chunk.status == inner_kernel.LIFT_OFF
-        energy = np.zeros(n)
+        energy = np.zeros(surface.values.size)
         window_start = t
         revolutions = 0
         previous = None
@@ -188,7 +188,7 @@ class WearCollector:
                 )
             revolutions += chunk_revolutions
             window = t - window_start
-            mean = n * energy / window
+            mean = surface.power_density(energy, window)
             if previous is not None:
                 scale = np.ptp(mean) + s.range_floor * abs(np.mean(mean))
                 change = float(np.max(np.abs(mean - previous)) / scale)
@@ -202,7 +202,7 @@ class WearCollector:
             if window >= s.max_window:
                 break
         window = t - window_start
-        mean = n * energy / window if window > 0 else np.full(n, np.nan)
+        mean = surface.power_density(energy, window) if window > 0 else np.full(surface.values.shape, np.nan)
         for index in (inner_kernel.D_MIN_NORMAL,):
             diagnostics[index] = min(diagnostics[index], energy_diagnostics[index])
         diagnostics[inner_kernel.D_MAX_NORMAL] = max(
@@ -230,7 +230,7 @@ class WearCollector:
             speed=self.model.forward_speed(y),
             checks_window=np.array(checks_window),
             checks_change=np.array(checks_change),
-            running_means=np.array(running_means).reshape(-1, n),
+            running_means=np.array(running_means).reshape((-1,) + surface.values.shape),
             trace=trace[:trace_count].copy(),
             state=DynamicState(y, t, step, level),
             message=message,

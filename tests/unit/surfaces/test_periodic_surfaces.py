@@ -93,7 +93,7 @@ def test_bad_values_are_rejected_with_the_node(values, match):
 
 
 def test_unknown_representation_lists_the_allowed_ones():
-    with pytest.raises(SurfaceError, match="allowed: bspline, trigonometric"):
+    with pytest.raises(SurfaceError, match="allowed: bspline, tread, trigonometric"):
         make_surface("fourier", np.full(16, 0.5))
 
 

@@ -14,6 +14,12 @@ from railwear.analysis.orders import harmonic_amplitudes, migration_rate  # noqa
 from railwear.io.results import ResultsStore  # noqa: E402
 
 
+def _along_angle(ds, name: str) -> np.ndarray:
+    """(step, angle) values of a surface field; on a tread, averaged over the lateral nodes."""
+    values = ds[name].values
+    return values.mean(axis=1) if "lateral" in ds[name].dims else values
+
+
 def _nearest_rows(slow_time: np.ndarray, times) -> list[int]:
     rows = []
     for t in times:
@@ -30,7 +36,7 @@ def radius_change_map(ds, path: Path) -> Path:
     the mean loss at the last row is given in the title.
     """
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    radius = ds["radius"].values
+    radius = _along_angle(ds, "radius")
     change = (radius - radius.mean(axis=1, keepdims=True)) * 1e6
     mean_loss = (radius[-1].mean() - radius[0].mean()) * 1e6
     limit = np.nanmax(np.abs(change))
@@ -57,7 +63,8 @@ def power_density_profiles(ds, path: Path, times=None) -> Path:
     rows = [i for i in _nearest_rows(slow_time, times) if i in valid]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i in rows:
-        ax.plot(np.degrees(ds["angle"].values), ds["mean_power_density"].values[i], lw=1.2, label=f"T = {slow_time[i]:.3g}")
+        ax.plot(np.degrees(ds["angle"].values), _along_angle(ds, "mean_power_density")[i], lw=1.2,
+                label=f"T = {slow_time[i]:.3g}")
     ax.set_xlabel("surface angle tau [deg]")
     ax.set_ylabel("mean power density P_bar [W]")
     ax.set_title(_title(ds, "wear intensity"))
@@ -98,6 +105,8 @@ def collection_convergence(ds, path: Path) -> Path:
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     if "first_running_means" in ds:
         means = ds["first_running_means"].values
+        if means.ndim == 3:
+            means = means.mean(axis=1)
         windows = ds["checks_window"].values[0]
         windows = windows[np.isfinite(windows)]
         picks = sorted({0, len(means) // 2, len(means) - 1})
@@ -127,7 +136,7 @@ def collection_convergence(ds, path: Path) -> Path:
 
 def order_evolution(ds, path: Path) -> Path:
     """Amplitudes of the leading orders and the dominant order's phase vs slow time."""
-    amplitudes, phases = harmonic_amplitudes(ds["radius"].values)
+    amplitudes, phases = harmonic_amplitudes(_along_angle(ds, "radius"))
     slow_time = ds["slow_time"].values
     last = amplitudes[-1, 1:]
     leading = 1 + np.argsort(last)[::-1][:4]
@@ -152,6 +161,32 @@ def order_evolution(ds, path: Path) -> Path:
     return path
 
 
+def lateral_wear(ds, path: Path) -> Path:
+    """Wear along the wheel axis (paper Fig. 15): depth vs lateral position, and its map."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    change = ds["radius_change"].values * 1e6  # (step, lateral, angle)
+    lateral = ds["lateral"].values * 1e3
+    for i in _nearest_rows(ds["slow_time"].values, np.linspace(0, ds["slow_time"].values[-1], 5))[1:]:
+        left.plot(lateral, -change[i].mean(axis=1), "o-", ms=3, label=f"T = {ds['slow_time'].values[i]:.3g}")
+    left.set_xlabel("lateral position y on the tread [mm]")
+    left.set_ylabel("mean wear depth [um]")
+    left.set_title("axial wear distribution")
+    left.grid(alpha=0.3)
+    left.legend()
+    final = change[-1] - change[-1].mean()
+    limit = np.max(np.abs(final))
+    mesh = right.pcolormesh(np.degrees(ds["angle"].values), lateral, final, shading="nearest", cmap="RdBu_r",
+                            vmin=-limit, vmax=limit)
+    fig.colorbar(mesh, ax=right, label="radius change minus its mean [um]")
+    right.set_xlabel("surface angle tau [deg]")
+    right.set_ylabel("lateral position y [mm]")
+    right.set_title(f"T = {ds['slow_time'].values[-1]:.3g}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
 def _title(ds, what: str) -> str:
     moment = ""
     for line in str(ds.attrs.get("config_toml", "")).splitlines():
@@ -166,10 +201,13 @@ def plot_run(directory, times=None) -> list[Path]:
     ds = ResultsStore(directory).open()
     out = directory / "figures"
     out.mkdir(parents=True, exist_ok=True)
-    return [
+    paths = [
         radius_change_map(ds, out / "radius_change_map.png"),
         power_density_profiles(ds, out / "mean_power_density.png", times),
         phase_portrait(ds, out / "phase_portrait.png"),
         collection_convergence(ds, out / "collection_convergence.png"),
         order_evolution(ds, out / "order_evolution.png"),
     ]
+    if "lateral" in ds.dims:
+        paths.append(lateral_wear(ds, out / "lateral_wear.png"))
+    return paths

@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-slow bench clean venv
+.PHONY: run test test-slow bench clean clean-cache venv
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -29,3 +29,6 @@ bench: $(STAMP)
 
 clean:
 	rm -rf runs .pytest_cache
+
+clean-cache:
+	find src -name '__pycache__' -type d -prune -exec rm -rf {} +

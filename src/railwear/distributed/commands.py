@@ -63,6 +63,7 @@ def cosim_driver(
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/cosim-<name>)"),
     resume: Optional[Path] = typer.Option(None, "--resume", help="continue the co-simulation stored in this directory"),
     timeout: float = typer.Option(600.0, "--timeout", help="seconds to wait for each wear-intensity file"),
+    records: str = typer.Option("full", "--records", help="'full' (rows as in-process) or 'minimal' (no trace, running means)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
 ) -> None:
     """Run the outer loop (geometry updating) with the wear collections made by the vehicle."""
@@ -77,6 +78,8 @@ def cosim_driver(
 
     if timeout <= 0:
         _fail(f"--timeout {timeout}: must be > 0 s")
+    if records not in ("full", "minimal"):
+        _fail(f"--records {records!r}: allowed are 'full' and 'minimal'")
     if resume is not None:
         if target is not None:
             _fail("give either CONFIG or --resume DIR, not both")
@@ -100,7 +103,7 @@ def cosim_driver(
     try:
         with progress if not quiet else _NullContext():
             outcome, collector = drive(config, exchange, out_dir, resume=resume is not None, timeout=timeout,
-                                       progress=None if quiet else update)
+                                       records=records, progress=None if quiet else update)
     except (FileExistsError, FileNotFoundError) as exc:
         _fail(str(exc))
         return

@@ -246,25 +246,39 @@ def read_sections(lines: list[str], source: str) -> dict[str, np.ndarray]:
 # The three kinds of file
 
 
+RECORDS = ("full", "minimal")
+
+
 @dataclass
 class RunInfo:
+    """run.txt: the run id, grid size, config (TOML) and which optional records to send.
+
+    records: 'full' asks the vehicle for the optional sections (monitor checks, running
+    means, phase-portrait trace); 'minimal' for P_bar and the monitor checks only (about a
+    fifth of the text to format and parse per exchange).
+    """
+
     run_id: str
     nodes: int
     config_toml: str
     producer: str = ""
+    records: str = "full"
 
 
 def encode_run(info: RunInfo) -> str:
     header = {"kind": "run", "run_id": info.run_id, "nodes": info.nodes, "producer": info.producer,
-              "units": "config values SI as in railwear's RunConfig"}
+              "records": info.records, "units": "config values SI as in railwear's RunConfig"}
     return encode(header, info.config_toml.rstrip("\n").split("\n"))
 
 
 def decode_run(text: str, source: str = RUN_FILE) -> RunInfo:
     message = decode(text, source)
     _expect_kind(message, "run", source)
+    records = message.header.get("records", "full")
+    if records not in RECORDS:
+        raise ProtocolError(f"{source}: records is {records!r}; allowed: {', '.join(RECORDS)}")
     return RunInfo(message.get("run_id", source), message.integer("nodes", source), "\n".join(message.body) + "\n",
-                   message.header.get("producer", ""))
+                   message.header.get("producer", ""), records)
 
 
 @dataclass
@@ -442,18 +456,21 @@ def wait_for(
     accept: Callable[[str], object],
     *,
     timeout: float,
-    poll: float = 0.001,
-    max_poll: float = 0.01,
+    poll: float = 0.0005,
+    max_poll: float = 0.05,
     on_reject: Callable[[str], None] | None = None,
     describe: str = "",
 ):
     """Poll ``path`` until ``accept(text)`` returns without ProtocolError; return its value.
 
     A rejected file (truncated, stale, ...) is reported once per version (size and mtime)
-    through ``on_reject`` and waited for again. The poll interval starts at ``poll`` [s]
-    and doubles up to ``max_poll``; after ``timeout`` [s] raise CosimTimeout.
+    through ``on_reject`` and waited for again. The directory is polled every ``poll`` [s]
+    for the first second (a stat costs microseconds; a late look costs the whole interval),
+    then the interval doubles up to ``max_poll``; after ``timeout`` [s] raise CosimTimeout.
     """
-    deadline = time.monotonic() + timeout
+    now = time.monotonic()
+    deadline = now + timeout
+    patient_after = now + 1.0
     interval = poll
     last_rejected = None
     while True:
@@ -478,5 +495,6 @@ def wait_for(
                 f"is the partner running (railwear cosim vehicle --exchange {path.parent})?"
             )
         time.sleep(interval)
-        interval = min(max_poll, interval * 2.0)
+        if time.monotonic() > patient_after:
+            interval = min(max_poll, interval * 2.0)
 

@@ -45,13 +45,12 @@ def new_run_id() -> str:
 
 
 def answer_from_result(result: CollectionResult, request: fx.GeometryRequest, producer: str,
-                       compute_time: float = math.nan) -> fx.WearAnswer:
+                       compute_time: float = math.nan, records: str = "full") -> fx.WearAnswer:
     n = request.values.size
-    sections = {
-        "checks": np.column_stack([result.checks_window, result.checks_change]).reshape(-1, 2),
-        "running_means": np.asarray(result.running_means).reshape(-1, n),
-        "trace": np.asarray(result.trace).reshape(-1, 3),
-    }
+    sections = {"checks": np.column_stack([result.checks_window, result.checks_change]).reshape(-1, 2)}
+    if records == "full":
+        sections["running_means"] = np.asarray(result.running_means).reshape(-1, n)
+        sections["trace"] = np.asarray(result.trace).reshape(-1, 3)
     return fx.WearAnswer(
         run_id=request.run_id,
         step=request.step,
@@ -157,7 +156,7 @@ class FileExchangeCollector:
     """
 
     def __init__(self, exchange: str | Path, run_id: str, state: DynamicState, *, next_exchange: int = 0,
-                 timeout: float = 600.0, poll: float = 0.001, max_poll: float = 0.01, log: Logger = _stderr):
+                 timeout: float = 600.0, poll: float = 0.0005, max_poll: float = 0.05, log: Logger = _stderr):
         self.exchange = Path(exchange)
         self.run_id = run_id
         self._state = state.copy()
@@ -232,7 +231,7 @@ def _build_local_collector(config_toml: str):
     return build_simulation(config).collector
 
 
-def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float = 0.01,
+def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float = 0.05,
                   idle_timeout: float | None = None, keep_serving: bool = False, throttle: float = 0.0,
                   log: Logger = _stderr) -> VehicleStats:
     """Answer geometry files in ``exchange`` until the run served is finished.
@@ -245,6 +244,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float 
     exchange = Path(exchange)
     stats = VehicleStats()
     run_id = None
+    records = "full"
     collector = None
     answered: set[tuple[str, int, str]] = set()
     reported: set[tuple[str, int, int]] = set()
@@ -268,6 +268,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float 
                     log(f"cosim vehicle: rejected {fx.RUN_FILE}: {exc}; waiting for a valid one")
         if info is not None and info.run_id != run_id:
             run_id = info.run_id
+            records = info.records
             collector = _build_local_collector(info.config_toml)
             settled.clear()
             log(f"cosim vehicle: serving run {run_id} ({info.nodes} nodes) in {exchange}")
@@ -327,7 +328,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float 
                 collector.restore(_state(request.state_y, request.state_t, request.state_step, request.state_level))
                 result = collector.collect(request.values)
                 elapsed = time.perf_counter() - started
-                answer = answer_from_result(result, request, producer, compute_time=elapsed)
+                answer = answer_from_result(result, request, producer, compute_time=elapsed, records=records)
                 fx.write_atomic(exchange / fx.wear_name(step), fx.encode_wear(answer))
                 answered.add(key)
                 settled.add(version)
@@ -339,10 +340,12 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.001, max_poll: float 
             last_activity = time.monotonic()
             interval = poll
             continue
-        if idle_timeout is not None and time.monotonic() - last_activity > idle_timeout:
+        idle = time.monotonic() - last_activity
+        if idle_timeout is not None and idle > idle_timeout:
             raise fx.CosimTimeout(f"cosim vehicle: nothing to answer in {exchange} for {idle_timeout:g} s")
         time.sleep(interval)
-        interval = min(max_poll, interval * 2.0)
+        if idle > 1.0:  # poll fast while a run is active, then back off
+            interval = min(max_poll, interval * 2.0)
 
 
 def _geometry_files(exchange: Path):
@@ -373,12 +376,16 @@ COSIM_FILE = "cosim.json"
 
 
 def drive(config, exchange: str | Path, out: str | Path, *, resume: bool = False, timeout: float = 600.0,
-          progress=None, log: Logger = _stderr):
+          records: str = "full", progress=None, log: Logger = _stderr):
     """Run the outer loop of ``config`` with the collections made through ``exchange``.
 
     Results go to the ResultsStore ``out`` (with ``cosim.json``: the run id), so a killed
-    driver continues with ``resume=True``. Returns (RunOutcome, FileExchangeCollector).
+    driver continues with ``resume=True``. ``records``: 'full' (every row as in-process)
+    or 'minimal' (no running means and phase-portrait trace in the rows; P_bar, surfaces
+    and scalars unchanged). Returns (RunOutcome, FileExchangeCollector).
     """
+    if records not in fx.RECORDS:
+        raise ValueError(f"records={records!r}; allowed: {', '.join(fx.RECORDS)}")
     import dataclasses
     import json
 
@@ -392,18 +399,19 @@ def drive(config, exchange: str | Path, out: str | Path, *, resume: bool = False
     if resume:
         if not store.exists() or not meta_path.exists():
             raise FileNotFoundError(f"{out}: no co-simulation run to resume (no journal or {COSIM_FILE})")
-        run_id = json.loads(meta_path.read_text())["run_id"]
+        meta = json.loads(meta_path.read_text())
+        run_id, records = meta["run_id"], meta.get("records", records)
     else:
         if store.exists():
             raise FileExistsError(f"{out} already holds a run; continue it with --resume or choose another --out")
         run_id = new_run_id()
         out.mkdir(parents=True, exist_ok=True)
-        meta_path.write_text(json.dumps({"run_id": run_id, "exchange": str(exchange),
+        meta_path.write_text(json.dumps({"run_id": run_id, "exchange": str(exchange), "records": records,
                                          "protocol": fx.MAGIC}, indent=1) + "\n")
     collector = FileExchangeCollector(exchange, run_id, simulation.collector.state, timeout=timeout, log=log)
     simulation = dataclasses.replace(simulation, collector=collector)
     start_run(exchange, fx.RunInfo(run_id, simulation.initial_values.size, config.to_toml(),
-                                   f"railwear {__version__} driver"), log=log)
+                                   f"railwear {__version__} driver", records), log=log)
     if resume:
         driver = Driver.resume(simulation, store, progress)
         collector.next_exchange = int(sum(int(row["collections"]) for row in driver.rows))

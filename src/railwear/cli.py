@@ -24,6 +24,7 @@ _COMMAND_MODULES = [
     "railwear.contact.commands",  # creep, creep-figures
     "railwear.distributed.commands",  # sweep, cosim vehicle/driver
     "railwear.geometry.commands",  # geometry, conicity, geometry-figures
+    "railwear.studies.commands",  # study fourier, growth-spectrum, polygonisation-map, ...
 ]
 
 

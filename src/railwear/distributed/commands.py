@@ -59,14 +59,21 @@ def cosim_vehicle(
 @cosim_app.command("driver")
 def cosim_driver(
     target: Optional[str] = typer.Argument(None, help="'benchmark' or a CONFIG.toml file (not with --resume)"),
-    exchange: Path = typer.Option(..., "--exchange", help="exchange directory shared with the vehicle"),
+    exchange: Optional[Path] = typer.Option(None, "--exchange", help="exchange directory shared with the vehicle"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="instead of files: Dask scheduler tcp://HOST:PORT"),
+    worker: Optional[str] = typer.Option(None, "--worker", help="with --scheduler: name or address of the vehicle's worker"),
+    resource: Optional[str] = typer.Option(None, "--resource", help="with --scheduler: a worker resource, e.g. vehicle=1"),
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/cosim-<name>)"),
     resume: Optional[Path] = typer.Option(None, "--resume", help="continue the co-simulation stored in this directory"),
     timeout: float = typer.Option(600.0, "--timeout", help="seconds to wait for each wear-intensity file"),
     records: str = typer.Option("full", "--records", help="'full' (rows as in-process) or 'minimal' (no trace, running means)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
 ) -> None:
-    """Run the outer loop (geometry updating) with the wear collections made by the vehicle."""
+    """Run the outer loop (geometry updating) with the wear collections made by the vehicle.
+
+    With --exchange the vehicle is 'railwear cosim vehicle' (or any program speaking the
+    file protocol); with --scheduler it is a Dask worker chosen by --worker or --resource.
+    """
     import tomllib
 
     from railwear.distributed.file_exchange import CosimTimeout
@@ -78,6 +85,20 @@ def cosim_driver(
 
     if timeout <= 0:
         _fail(f"--timeout {timeout}: must be > 0 s")
+    if (exchange is None) == (scheduler is None):
+        _fail("give either --exchange DIR (file protocol) or --scheduler ADDR (Dask), not both or neither")
+    resources = None
+    if scheduler is not None:
+        if (worker is None) == (resource is None):
+            _fail("with --scheduler give the vehicle's --worker NAME or a --resource NAME=AMOUNT (one of them)")
+        if resource is not None:
+            name, equals, amount = resource.partition("=")
+            try:
+                resources = {name.strip(): float(amount)}
+            except ValueError:
+                resources = None
+            if not equals or not name.strip() or resources is None:
+                _fail(f"--resource {resource!r}: write NAME=AMOUNT, e.g. vehicle=1")
     if records not in ("full", "minimal"):
         _fail(f"--records {records!r}: allowed are 'full' and 'minimal'")
     if resume is not None:
@@ -100,6 +121,23 @@ def cosim_driver(
         out_dir = out or Path("runs") / f"cosim-{Path(target).stem}"
     progress, update = _progress_bar(config.outer.final_time)
     started = time.perf_counter()
+    if scheduler is not None:
+        from railwear.distributed.dask_collector import drive_on_dask
+
+        logging.getLogger("distributed").setLevel(logging.ERROR)
+        try:
+            with progress if not quiet else _NullContext():
+                outcome = drive_on_dask(config, scheduler, out_dir, worker=worker, resources=resources,
+                                        resume=resume is not None, timeout=timeout,
+                                        progress=None if quiet else update)
+        except (FileExistsError, OSError, TimeoutError) as exc:
+            _fail(str(exc))
+            return
+        figures = summary(outcome, wall_time=time.perf_counter() - started)
+        typer.echo(f"wrote {Path(out_dir) / 'results.nc'} and summary.json (collections on Dask at {scheduler})")
+        for key, value in figures.items():
+            typer.echo(f"  {key:24s} {value}")
+        return
     try:
         with progress if not quiet else _NullContext():
             outcome, collector = drive(config, exchange, out_dir, resume=resume is not None, timeout=timeout,

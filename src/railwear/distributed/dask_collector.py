@@ -86,3 +86,31 @@ class DaskCollector:
         self._state = result.state.copy()
         self.calls += 1
         return result
+
+
+def drive_on_dask(config, scheduler: str, out, *, worker: str | None = None, resources: dict | None = None,
+                  resume: bool = False, timeout: float | None = None, progress=None):
+    """Run the outer loop here with every collection on a Dask worker; results in ResultsStore ``out``.
+
+    Returns the RunOutcome. The collections are stateless tasks, so ``resume=True``
+    continues a killed driver from its store like ``railwear run --resume``.
+    """
+    import dataclasses
+
+    from distributed import Client
+
+    from railwear.evolution.driver import Driver, build_simulation, summary
+    from railwear.io.results import ResultsStore
+
+    store = ResultsStore(out)
+    if not resume and store.exists():
+        raise FileExistsError(f"{out} already holds a run; continue it with --resume or choose another --out")
+    simulation = build_simulation(config)
+    with Client(scheduler, timeout="30s") as client:
+        collector = DaskCollector(client, config.to_toml(), simulation.collector.state, worker=worker,
+                                  resources=resources, timeout=timeout)
+        simulation = dataclasses.replace(simulation, collector=collector)
+        driver = Driver.resume(simulation, store, progress) if resume else Driver(simulation, store, progress)
+        outcome = driver.run()
+    store.write_summary(summary(outcome))
+    return outcome

@@ -113,3 +113,14 @@ def test_sweep_grid_and_cases_with_seeds():
 def test_bad_sweep_names_the_value(data, message):
     with pytest.raises(SweepError, match=message):
         build_sweep(data, source="s.toml")
+
+
+def test_documented_example_sweep_file_is_valid():
+    from pathlib import Path
+
+    from railwear.distributed.sweep import load_sweep
+
+    path = Path(__file__).resolve().parents[3] / "docs" / "examples" / "sweep_moments.toml"
+    spec = load_sweep(path)
+    assert len(spec.cases) == 7 and spec.cases[0].config.model.frozen_normal_force
+    assert [c.config.model.moment for c in spec.cases[1:]] == [-225.0, -500.0, -1000.0, -1500.0, -2000.0, -2500.0]

@@ -107,41 +107,34 @@ def test_two_processes_give_the_in_process_result(tmp_path, reference_rows, proc
     assert "finished after" in (tmp_path / "vehicle.log").read_text()
 
 
-def test_killed_vehicle_restarts_and_the_run_completes_identically(tmp_path, reference_rows, processes):
+def test_killed_vehicle_and_killed_driver_restart_and_the_run_completes_identically(
+        tmp_path, reference_rows, processes):
     config = _write_config(tmp_path / "case.toml")
     exchange, out = tmp_path / "exchange", tmp_path / "run"
-    # A throttled vehicle (0.15 s pause per answer) so that the kill lands mid-run.
+    exchanges = sum(int(r["collections"]) for r in reference_rows)
+    # Throttled vehicles (0.15 s pause per answer) so that the kills land mid-run.
     vehicle = processes("cosim", "vehicle", "--exchange", str(exchange), "--throttle", "0.15",
                         stderr_path=tmp_path / "vehicle1.log")
     driver = processes("cosim", "driver", "--exchange", str(exchange), str(config), "--out", str(out), "--quiet",
-                       stderr_path=tmp_path / "driver.log")
+                       stderr_path=tmp_path / "driver1.log")
+    # 1. Kill the vehicle after three answers; a new one takes over.
     _wait_until(lambda: _count(exchange, "wear") >= 3, "three answers from the first vehicle")
     os.killpg(vehicle.pid, signal.SIGKILL)
     vehicle.wait(timeout=30)
-    answered_before_restart = _count(exchange, "wear")
     assert driver.poll() is None, "the driver must still be waiting, or the kill was not mid-run"
-    restarted = processes("cosim", "vehicle", "--exchange", str(exchange), stderr_path=tmp_path / "vehicle2.log")
-    _finish(driver, tmp_path / "driver.log")
-    _finish(restarted, tmp_path / "vehicle2.log")
-    assert answered_before_restart < sum(int(r["collections"]) for r in reference_rows)
-    _assert_rows_match(reference_rows, ResultsStore(out).load().rows)
-
-
-def test_killed_driver_resumes_and_the_run_completes_identically(tmp_path, reference_rows, processes):
-    config = _write_config(tmp_path / "case.toml")
-    exchange, out = tmp_path / "exchange", tmp_path / "run"
     vehicle = processes("cosim", "vehicle", "--exchange", str(exchange), "--throttle", "0.15",
-                        stderr_path=tmp_path / "vehicle.log")
-    driver = processes("cosim", "driver", "--exchange", str(exchange), str(config), "--out", str(out), "--quiet",
-                       stderr_path=tmp_path / "driver1.log")
-    _wait_until(lambda: _count(exchange, "wear") >= 4, "four answers")
+                        stderr_path=tmp_path / "vehicle2.log")
+    # 2. Kill the driver after six answers; it resumes from its results store.
+    _wait_until(lambda: _count(exchange, "wear") >= 6, "six answers")
     os.killpg(driver.pid, signal.SIGKILL)
     driver.wait(timeout=30)
+    assert _count(exchange, "wear") < exchanges, "the driver kill was not mid-run"
     resumed = processes("cosim", "driver", "--exchange", str(exchange), "--resume", str(out), "--quiet",
                         stderr_path=tmp_path / "driver2.log")
     _finish(resumed, tmp_path / "driver2.log")
-    _finish(vehicle, tmp_path / "vehicle.log")
+    _finish(vehicle, tmp_path / "vehicle2.log")
     assert "resuming run" in (tmp_path / "driver2.log").read_text()
+    assert _count(exchange, "wear") == exchanges  # nothing computed twice under another number
     _assert_rows_match(reference_rows, ResultsStore(out).load().rows)
 
 

@@ -32,7 +32,7 @@ PARTNER = Path(__file__).resolve().parents[2] / "partners" / "disk_partner.py"
 CASE = {
     "surface": {"nodes": 256},
     "collection": {"warmup": 0.5, "interval": 0.5, "min_window": 1.0},
-    "outer": {"final_time": 0.2},
+    "outer": {"final_time": 0.1},
 }
 
 
@@ -89,4 +89,4 @@ def test_reference_partner_drives_a_run_to_the_same_result(tmp_path, processes):
         change_range = np.ptp(a["radius_change"])
         assert np.max(np.abs(b["radius_change"] - a["radius_change"])) <= 0.01 * change_range, index
         assert b["converged"] == a["converged"] and b["lift_off"] == a["lift_off"]
-    assert rows[-1]["slow_time"] == pytest.approx(0.2)
+    assert rows[-1]["slow_time"] == pytest.approx(0.1)

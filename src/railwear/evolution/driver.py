@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 
 from railwear import __version__
-from railwear.analysis.orders import dominant_order, peak_to_peak
+from railwear.analysis.orders import dominant_order, harmonic_amplitudes, migration_rate, peak_to_peak
 from railwear.evolution.components import GeometryUpdater, LocalCollector, SurfaceCollector
 from railwear.integrate.inner import InnerSettings
 from railwear.integrate.outer import OuterScheme, make_scheme
@@ -267,14 +267,29 @@ class Driver:
         return RunOutcome(self.rows, life, finished, time.perf_counter() - started)
 
 
+def _migration(rows: list[dict], order: int) -> float:
+    """Migration of the order-k pattern [rad of wheel angle per slow-time unit]."""
+    radii = np.array([np.asarray(r["radius"]) for r in rows])
+    if radii.ndim == 3:
+        radii = radii.mean(axis=1)
+    _, phases = harmonic_amplitudes(radii)
+    times = np.array([float(r["slow_time"]) for r in rows])
+    return migration_rate(times, phases[:, order], order)
+
+
 def summary(outcome: RunOutcome, wall_time: float | None = None) -> dict:
     """The run's key figures (written as summary.json)."""
     first, last = outcome.rows[0], outcome.rows[-1]
+    order = int(last["dominant_order"])
+    migration = _migration(outcome.rows, order) if len(outcome.rows) > 1 else math.nan
     return {
         "speed_m_s": float(first["speed"]),
         "mean_power_W": float(first["mean_power"]),
         "dominant_order": int(last["dominant_order"]),
         "peak_to_peak_m": float(last["peak_to_peak"]),
+        "dominant_amplitude_m": float(last["dominant_amplitude"]),
+        "migration_deg_per_unit_T": None if math.isnan(migration) else math.degrees(migration),
+        "migration_direction": None if math.isnan(migration) else ("against rolling" if migration < 0 else "with rolling"),
         "life": None if math.isnan(outcome.life) else float(outcome.life),
         "final_time": float(last["slow_time"]),
         "outer_steps": len(outcome.rows) - 1,

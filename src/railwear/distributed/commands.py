@@ -185,6 +185,58 @@ def sweep(
         raise typer.Exit(code=1)
 
 
+def sweep_study(
+    study: str = typer.Argument(..., help="polygonisation-map or high-speed (the studies with a case map)"),
+    out: Path = typer.Option(..., "--out", help="output directory (the study's files)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)"),
+    moments: Optional[str] = typer.Option(None, "--moments", help="polygonisation-map: drive moments [N m], comma-separated"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """Run a study of 'railwear study' with its independent cases on Dask instead of a process pool."""
+    from distributed import Client
+
+    from railwear.distributed.studies import STUDIES, CaseError, run_study_on_dask
+    from railwear.distributed.sweep import _warm_up, _worker_warm_up, local_cluster
+
+    if study not in STUDIES:
+        _fail(f"study {study!r}: choose one of {', '.join(STUDIES)}")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: must be >= 1")
+    if scheduler is not None and workers is not None:
+        _fail("give --scheduler or --workers, not both")
+    options = {}
+    if moments is not None:
+        if study != "polygonisation-map":
+            _fail("--moments applies to polygonisation-map only")
+        try:
+            options["moments"] = [float(part) for part in moments.split(",")]
+        except ValueError:
+            _fail(f"--moments {moments!r}: give comma-separated numbers, e.g. -225,-500")
+        bad = [m for m in options["moments"] if not m < 0]
+        if bad:
+            _fail(f"--moments: {bad[0]} N m; drive moments must be negative (forward rolling)")
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    _warm_up()
+    started = time.perf_counter()
+    try:
+        if scheduler is not None:
+            with Client(scheduler, timeout="30s") as client:
+                client.run(_worker_warm_up)
+                paths = run_study_on_dask(study, out, client, progress=not quiet, **options)
+        else:
+            with local_cluster(workers) as cluster, Client(cluster) as client:
+                client.run(_worker_warm_up)
+                paths = run_study_on_dask(study, out, client, progress=not quiet, **options)
+    except CaseError as exc:
+        _fail(str(exc), code=1)
+        return
+    typer.echo(f"{study} on Dask in {time.perf_counter() - started:.1f} s; wrote:")
+    for path in paths:
+        typer.echo(f"  {path}")
+
+
 def register(app: typer.Typer) -> None:
     app.command("sweep")(sweep)
+    app.command("sweep-study")(sweep_study)
     app.add_typer(cosim_app, name="cosim")

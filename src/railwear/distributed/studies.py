@@ -1,0 +1,78 @@
+"""The studies' case maps on Dask: polygonisation map and high-speed study (issue 3).
+
+:mod:`railwear.studies` runs its independent cases through ``map_cases(function, cases,
+workers)`` (a process pool). :func:`dask_map` does the same on a Dask cluster with the
+sweep's guarantees (one pure task per case keyed by index and content, so a lost worker's
+cases are rerun and none is counted twice; results in case order), and
+:func:`studies_on_dask` routes the studies' ``map_cases`` to it while a block runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Callable, Iterable
+
+STUDIES = {"polygonisation-map": "polygonisation_map", "high-speed": "high_speed"}
+
+
+class CaseError(RuntimeError):
+    """A case of a mapped study failed; the message names the case."""
+
+
+def dask_map(function: Callable, cases: Iterable, client, progress: bool = False) -> list:
+    """[function(case) for case in cases] as keyed, pure Dask tasks; results in case order."""
+    from dask.base import tokenize
+    from distributed import as_completed
+
+    from railwear.distributed.sweep import _Bar
+
+    cases = list(cases)
+    name = getattr(function, "__name__", "case")
+    futures = [client.submit(function, case, key=f"railwear-{name}-{index:05d}-{tokenize(function, case)}", pure=True)
+               for index, case in enumerate(cases)]
+    index_of = {future.key: index for index, future in enumerate(futures)}
+    results: list = [None] * len(cases)
+    errors = []
+    with _Bar(len(cases), progress) as bar:
+        for future in as_completed(futures):
+            index = index_of[future.key]
+            if future.status == "finished":
+                results[index] = future.result()
+            else:
+                errors.append((index, future.exception()))
+            bar.advance(future.status != "finished")
+    if errors:
+        index, exc = min(errors, key=lambda item: item[0])
+        raise CaseError(f"{name}: case {index} ({cases[index]!r}) failed: {type(exc).__name__}: {exc}"
+                        f" ({len(errors)} of {len(cases)} cases failed)") from exc
+    return results
+
+
+@contextlib.contextmanager
+def studies_on_dask(client, progress: bool = False):
+    """Within the block, the studies' ``map_cases`` run their cases on ``client``'s cluster."""
+    from railwear.studies import high_speed, polygonisation_map
+
+    def mapper(function, cases, workers=2):
+        return dask_map(function, cases, client, progress)
+
+    modules = [polygonisation_map, high_speed]
+    saved = [module.map_cases for module in modules]
+    for module in modules:
+        module.map_cases = mapper
+    try:
+        yield
+    finally:
+        for module, original in zip(modules, saved):
+            module.map_cases = original
+
+
+def run_study_on_dask(study: str, out, client, progress: bool = False, **options) -> list:
+    """Run ``railwear study <study>`` with its cases on Dask; returns the files written."""
+    import importlib
+
+    if study not in STUDIES:
+        raise ValueError(f"study {study!r} has no case map to distribute; choose one of {', '.join(STUDIES)}")
+    module = importlib.import_module(f"railwear.studies.{STUDIES[study]}")
+    with studies_on_dask(client, progress):
+        return module.run_study(out, **options)

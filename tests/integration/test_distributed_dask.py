@@ -73,7 +73,7 @@ def test_sweep_with_a_worker_killed_mid_run_completes_identically(tmp_path, warm
         processing = {address: keys for address, keys in client.processing().items() if keys}
         pids = client.run(os.getpid)
         address = sorted(processing)[0] if processing else sorted(pids)[0]
-        killed.update(address=address, done_before=sum(1 for _ in [outcome]), busy=list(processing.get(address, [])))
+        killed.update(address=address, busy=list(processing.get(address, [])))
         os.kill(pids[address], signal.SIGKILL)
 
     parallel = run_on_client(spec, client, on_result=kill_a_busy_worker)

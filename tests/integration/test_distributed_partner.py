@@ -6,8 +6,8 @@ collectors, not to round-off. Tolerances and why:
 - P_bar and the radius change: 1 % of their range. The window monitor accepts a running
   mean once it changes by less than collection.tolerance = 1 % of the pattern's range, so
   P_bar is only defined to about that by either collector (measured: 0.13 %, dominated by
-  the energy interpolation inside railwear's longer steps; the partner at h = 1e-4 s
-  agrees with itself at 2e-4 s to 1e-5 of the range).
+  the energy mapping inside railwear's longer steps: halving the partner's step moves
+  its distance to railwear by less than 1e-5 of the range).
 - mean power: 1e-5 relative (both integrate the same P(t); measured 1e-6).
 - window: 1e-6 s and equal revolutions (windows end on whole revolutions; measured 4e-10 s).
 """

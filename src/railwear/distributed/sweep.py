@@ -216,14 +216,10 @@ def run_case(config_toml: str, seed: int) -> dict:
 
 
 def _warm_up() -> None:
-    """Compile (or load) the numba kernels once in this process, so workers find the cache."""
-    from railwear.evolution.driver import build_simulation
-
-    config = build_config({"surface": {"nodes": 64}, "collection": {"warmup": 0.1, "min_window": 0.5,
-                                                                       "max_window": 1.0}},
-                          source="warm-up")
-    simulation = build_simulation(config)
-    simulation.collector.collect(simulation.initial_values)
+    """Run a tiny whole case in this process: compiles (or loads) the numba kernels, so that
+    workers find them in the on-disk cache, and warms every other first-call path."""
+    config = build_config({"surface": {"nodes": 1024}, "outer": {"final_time": 0.1}}, source="warm-up")
+    run_case(config.to_toml(), 0)
 
 
 def _worker_warm_up() -> str:

@@ -15,6 +15,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 run: $(STAMP)
+	rm -rf runs/benchmark
 	$(VENV)/bin/railwear run benchmark --out runs/benchmark
 	$(VENV)/bin/railwear plot runs/benchmark
 

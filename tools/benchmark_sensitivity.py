@@ -1,6 +1,6 @@
 """Sensitivity of the benchmark's dominant order (T = 4.0) and life to the numerics.
 
-Runs the disk benchmark (M = -225 N m) to lift-off for the default settings and for one
+Runs the disk benchmark (M = -225 N m) to lift-off for a Heun reference setting and one
 change at a time: surface nodes n (1024 vs 4096), inner tolerance, outer scheme and step;
 prints a table and writes it as CSV. Usage: python tools/benchmark_sensitivity.py [OUT.csv]
 """
@@ -16,18 +16,20 @@ import numpy as np
 from railwear.evolution.driver import Driver, build_simulation
 from railwear.io.config import build_config
 
+HEUN = {"scheme": "heun", "step": 0.05}
 CASES = {
-    "default (n 1024, rtol 1e-9, heun dT 0.05)": {},
-    "n = 4096": {"surface": {"nodes": 4096}},
-    "n = 256": {"surface": {"nodes": 256}},
-    "rtol 1e-8": {"inner": {"rtol": 1e-8, "atol": 1e-8}},
-    "rtol 1e-7": {"inner": {"rtol": 1e-7, "atol": 1e-7}},
-    "rtol 1e-10": {"inner": {"rtol": 1e-10, "atol": 1e-10}},
-    "heun dT 0.1": {"outer": {"step": 0.1}},
-    "heun dT 0.025": {"outer": {"step": 0.025}},
+    "heun dT 0.05, n 1024, rtol 1e-9": {"outer": HEUN},
+    "n = 4096": {"surface": {"nodes": 4096}, "outer": HEUN},
+    "n = 256": {"surface": {"nodes": 256}, "outer": HEUN},
+    "rtol 1e-8": {"inner": {"rtol": 1e-8, "atol": 1e-8}, "outer": HEUN},
+    "rtol 1e-7": {"inner": {"rtol": 1e-7, "atol": 1e-7}, "outer": HEUN},
+    "rtol 1e-10": {"inner": {"rtol": 1e-10, "atol": 1e-10}, "outer": HEUN},
+    "heun dT 0.1": {"outer": {"scheme": "heun", "step": 0.1}},
+    "heun dT 0.025": {"outer": {"scheme": "heun", "step": 0.025}},
     "euler dT 0.05": {"outer": {"scheme": "euler", "step": 0.05}},
     "euler dT 0.01": {"outer": {"scheme": "euler", "step": 0.01}},
-    "adaptive (tol 2e-7 m)": {"outer": {"scheme": "adaptive", "step": 0.05}},
+    "adaptive (default, tol 2e-7 m)": {},
+    "adaptive tol 5e-8 m": {"outer": {"tolerance": 5e-8}},
 }
 
 

@@ -65,7 +65,8 @@ class _NullContext:
 def run(
     target: Optional[str] = typer.Argument(None, help="'benchmark' or a CONFIG.toml file"),
     moment: Optional[float] = typer.Option(None, "--moment", help="benchmark: driving moment M [N m] (spec: -225)"),
-    final_time: Optional[float] = typer.Option(None, "--final-time", help="final slow time T [1e6 s] (default 4.0)"),
+    final_time: Optional[float] = typer.Option(
+        None, "--final-time", help="final slow time T [1e6 s] (benchmark: until lift-off, capped at 20)"),
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/<name>)"),
     resume: Optional[Path] = typer.Option(None, "--resume", help="continue the run stored in this directory"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),

@@ -96,7 +96,9 @@ class CollectionConfig(_Section):
 class OuterConfig(_Section):
     """[outer]: the slow-time scheme (slow time in units of 10^6 s)."""
 
-    scheme: Literal["euler", "heun", "adaptive"] = "heun"
+    # Adaptive by default: at high speed (M = -2000 N m) odd orders decay at ~100 per unit
+    # T, so a fixed Heun step of 0.05 is unstable and invents a pattern and an early life.
+    scheme: Literal["euler", "heun", "adaptive"] = "adaptive"
     step: float = Field(0.05, gt=0, description="outer step dT (first step for adaptive)")
     final_time: float = Field(4.0, gt=0, description="stop at this slow time unless lift-off comes first")
     tolerance: float = Field(2e-7, gt=0, description="adaptive: local error per step [m]")
@@ -181,11 +183,16 @@ def load_config(path: str | Path) -> RunConfig:
     return build_config(data, source=str(path))
 
 
+BENCHMARK_FINAL_TIME = 20.0  # slow time cap; the spec's benchmark runs until lift-off
+
+
 def benchmark_config(moment: float | None = None, final_time: float | None = None) -> RunConfig:
-    """The disk benchmark with the spec's defaults, optionally another moment or final time."""
-    data: dict = {}
+    """The disk benchmark with the spec's defaults, optionally another moment or final time.
+
+    Without a final time it runs until lift-off (the spec's stop condition), capped at
+    T = BENCHMARK_FINAL_TIME.
+    """
+    data: dict = {"outer": {"final_time": BENCHMARK_FINAL_TIME if final_time is None else final_time}}
     if moment is not None:
         data["model"] = {"moment": moment}
-    if final_time is not None:
-        data["outer"] = {"final_time": final_time}
     return build_config(data, source="benchmark options")

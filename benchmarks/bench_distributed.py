@@ -40,6 +40,31 @@ def results_of(outcome):
     return [(c.index, None if c.result is None else c.result["radius"].tobytes()) for c in outcome.cases]
 
 
+def _burn(n: int) -> float:
+    total = 0.0
+    for i in range(n):
+        total += (i % 7) * 0.5
+    return total
+
+
+def machine_parallelism(tasks: int = 8, n: int = 3_000_000) -> float:
+    """Speed-up of a plain-Python CPU loop on 2 processes against 1, measured now.
+
+    Other work on the machine takes cores away; this is the ceiling any 2-worker speed-up
+    can reach at the moment of the benchmark.
+    """
+    from multiprocessing import get_context
+
+    times = {}
+    for processes in (1, 2):
+        with get_context("spawn").Pool(processes) as pool:
+            pool.map(_burn, [1000] * processes)
+            started = time.perf_counter()
+            pool.map(_burn, [n] * tasks, chunksize=1)
+            times[processes] = time.perf_counter() - started
+    return times[1] / times[2]
+
+
 def bench_sweep() -> None:
     from distributed import Client
 
@@ -60,8 +85,11 @@ def bench_sweep() -> None:
         print(f"sweep: {CASES} cases on {workers} LocalCluster worker(s): {outcome.wall_time:.2f} s "
               f"(+ {ready:.1f} s cluster start and warm-up), failed {failed}, identical to serial: {identical}")
     speedup = times[1] / times[2]
+    ceiling = machine_parallelism()
     print(f"sweep speed-up 1 -> 2 workers: {speedup:.2f} (target >= {TARGET_SPEEDUP}, cores {os.cpu_count()}); "
           f"2 workers vs serial reference: {serial.wall_time / times[2]:.2f}x; ratio to target {speedup / TARGET_SPEEDUP:.2f}")
+    print(f"  machine's 2-process speed-up for a plain-Python CPU loop right now: {ceiling:.2f} "
+          f"(other load lowers it below 2); sweep speed-up / that ceiling: {speedup / ceiling:.2f}")
 
 
 def cosim_once(config, records: str):

@@ -14,6 +14,22 @@ from railwear.analysis.orders import harmonic_amplitudes, migration_rate  # noqa
 from railwear.io.results import ResultsStore  # noqa: E402
 
 
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _decorate(ax, xlabel: str, ylabel: str, title: str, legend: bool = True) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which="both")
+    if legend and ax.get_legend_handles_labels()[0]:
+        ax.legend()
+
+
 def _along_angle(ds, name: str) -> np.ndarray:
     """(step, angle) values of a surface field; on a tread, averaged over the lateral nodes."""
     values = ds[name].values
@@ -48,10 +64,7 @@ def radius_change_map(ds, path: Path) -> Path:
     ax.set_xlabel("surface angle tau [deg]")
     ax.set_ylabel("slow time T [1e6 s]")
     ax.set_title(_title(ds, f"radius deviation (mean radius change {mean_loss:.0f} um)"))
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def power_density_profiles(ds, path: Path, times=None) -> Path:
@@ -65,15 +78,8 @@ def power_density_profiles(ds, path: Path, times=None) -> Path:
     for i in rows:
         ax.plot(np.degrees(ds["angle"].values), _along_angle(ds, "mean_power_density")[i], lw=1.2,
                 label=f"T = {slow_time[i]:.3g}")
-    ax.set_xlabel("surface angle tau [deg]")
-    ax.set_ylabel("mean power density P_bar [W]")
-    ax.set_title(_title(ds, "wear intensity"))
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    _decorate(ax, "surface angle tau [deg]", "mean power density P_bar [W]", _title(ds, "wear intensity"))
+    return _save(fig, path)
 
 
 def phase_portrait(ds, path: Path) -> Path:
@@ -89,15 +95,9 @@ def phase_portrait(ds, path: Path) -> Path:
             ax.plot(q2[keep] * 1e3, dq2[keep], style, lw=0.6, label=f"T = {ds['slow_time'].values[i]:.3g}")
             if with_trace[0] == with_trace[-1]:
                 break
-    ax.set_xlabel("centre height q2 [mm]")
-    ax.set_ylabel("vertical velocity dq2/dt [m/s]")
-    ax.set_title(_title(ds, "vertical phase portrait (last chunk of a window)"))
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    _decorate(ax, "centre height q2 [mm]", "vertical velocity dq2/dt [m/s]",
+              _title(ds, "vertical phase portrait (last chunk of a window)"))
+    return _save(fig, path)
 
 
 def collection_convergence(ds, path: Path) -> Path:
@@ -112,26 +112,16 @@ def collection_convergence(ds, path: Path) -> Path:
         picks = sorted({0, len(means) // 2, len(means) - 1})
         for j in picks:
             left.plot(np.degrees(ds["angle"].values), means[j], lw=1.0, label=f"window {windows[j]:.2f} s")
-        left.legend()
-    left.set_xlabel("surface angle tau [deg]")
-    left.set_ylabel("running mean of P_bar [W]")
-    left.set_title("first collection: early, medium, final")
-    left.grid(alpha=0.3)
+    _decorate(left, "surface angle tau [deg]", "running mean of P_bar [W]", "first collection: early, medium, final")
     for i in _nearest_rows(ds["slow_time"].values, [ds["slow_time"].values[0], ds["slow_time"].values[-1]]):
         w = ds["checks_window"].values[i]
         c = ds["checks_change"].values[i]
         keep = np.isfinite(w) & np.isfinite(c)
         if keep.any():
             right.semilogy(w[keep], c[keep], "o-", ms=3, label=f"T = {ds['slow_time'].values[i]:.3g}")
-    right.set_xlabel("collection window T_sim [s]")
-    right.set_ylabel("relative change of the running mean")
-    right.set_title("monitor (stops below the tolerance after min_window)")
-    right.grid(alpha=0.3, which="both")
-    right.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    _decorate(right, "collection window T_sim [s]", "relative change of the running mean",
+              "monitor (stops below the tolerance after min_window)")
+    return _save(fig, path)
 
 
 def order_evolution(ds, path: Path) -> Path:
@@ -143,22 +133,14 @@ def order_evolution(ds, path: Path) -> Path:
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     for k in sorted(leading):
         left.semilogy(slow_time, amplitudes[:, k] * 1e6, label=f"order {k}")
-    left.set_xlabel("slow time T [1e6 s]")
-    left.set_ylabel("harmonic amplitude [um]")
-    left.legend()
-    left.grid(alpha=0.3, which="both")
+    _decorate(left, "slow time T [1e6 s]", "harmonic amplitude [um]", "leading orders of the radius")
     k = int(leading[0])
     right.plot(slow_time, np.unwrap(phases[:, k]) / k, "o-", ms=2)
     rate = migration_rate(slow_time, phases[:, k], k)
     direction = "against" if rate < 0 else "with"
-    right.set_title(f"order {k} crest: {np.degrees(rate):.3g} deg per unit T ({direction} rolling)")
-    right.set_xlabel("slow time T [1e6 s]")
-    right.set_ylabel("crest position phi/k [rad]")
-    right.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    _decorate(right, "slow time T [1e6 s]", "crest position phi/k [rad]",
+              f"order {k} crest: {np.degrees(rate):.3g} deg per unit T ({direction} rolling)", legend=False)
+    return _save(fig, path)
 
 
 def lateral_wear(ds, path: Path) -> Path:
@@ -168,11 +150,7 @@ def lateral_wear(ds, path: Path) -> Path:
     lateral = ds["lateral"].values * 1e3
     for i in _nearest_rows(ds["slow_time"].values, np.linspace(0, ds["slow_time"].values[-1], 5))[1:]:
         left.plot(lateral, -change[i].mean(axis=1), "o-", ms=3, label=f"T = {ds['slow_time'].values[i]:.3g}")
-    left.set_xlabel("lateral position y on the tread [mm]")
-    left.set_ylabel("mean wear depth [um]")
-    left.set_title("axial wear distribution")
-    left.grid(alpha=0.3)
-    left.legend()
+    _decorate(left, "lateral position y on the tread [mm]", "mean wear depth [um]", "axial wear distribution")
     final = change[-1] - change[-1].mean()
     limit = np.max(np.abs(final))
     mesh = right.pcolormesh(np.degrees(ds["angle"].values), lateral, final, shading="nearest", cmap="RdBu_r",
@@ -181,10 +159,7 @@ def lateral_wear(ds, path: Path) -> Path:
     right.set_xlabel("surface angle tau [deg]")
     right.set_ylabel("lateral position y [mm]")
     right.set_title(f"T = {ds['slow_time'].values[-1]:.3g}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _title(ds, what: str) -> str:

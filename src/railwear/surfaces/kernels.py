@@ -36,34 +36,6 @@ INV_TWO_PI = 1.0 / TWO_PI
 
 
 @njit(cache=True, inline="always")
-def bspline_radius(coefficients, tau):
-    """Periodic cubic B-spline value at angle tau [rad] (any real tau)."""
-    n = coefficients.shape[0]
-    # Work in grid units and wrap the integer cell: cheaper than a float modulo.
-    position = tau * (n * INV_TWO_PI)
-    floor_position = math.floor(position)
-    x = position - floor_position
-    cell = int(floor_position) % n
-    one_minus = 1.0 - x
-    x2 = x * x
-    x3 = x2 * x
-    # Uniform cubic B-spline weights of the four nodes cell-1 .. cell+2.
-    w0 = one_minus * one_minus * one_minus * (1.0 / 6.0)
-    w1 = 0.5 * x3 - x2 + 2.0 / 3.0
-    w2 = -0.5 * x3 + 0.5 * x2 + 0.5 * x + 1.0 / 6.0
-    w3 = x3 * (1.0 / 6.0)
-    before = cell - 1 if cell > 0 else n - 1
-    after = cell + 1 if cell + 1 < n else cell + 1 - n
-    after2 = cell + 2 if cell + 2 < n else cell + 2 - n
-    return (
-        w0 * coefficients[before]
-        + w1 * coefficients[cell]
-        + w2 * coefficients[after]
-        + w3 * coefficients[after2]
-    )
-
-
-@njit(cache=True, inline="always")
 def trigonometric_radius(coefficients, tau):
     """Trigonometric polynomial value at angle tau [rad]."""
     order = (coefficients.shape[0] - 1) // 2
@@ -85,7 +57,10 @@ TREAD_HEADER = 5
 
 @njit(cache=True, inline="always")
 def _bspline_block(coefficients, start, n, tau):
-    """Periodic cubic B-spline of the n coefficients starting at ``start``."""
+    """Periodic cubic B-spline of the n coefficients starting at ``start``.
+
+    Works in grid units and wraps the integer cell: cheaper than a float modulo.
+    """
     position = tau * (n * INV_TWO_PI)
     floor_position = math.floor(position)
     x = position - floor_position
@@ -93,6 +68,7 @@ def _bspline_block(coefficients, start, n, tau):
     one_minus = 1.0 - x
     x2 = x * x
     x3 = x2 * x
+    # Uniform cubic B-spline weights of the four nodes cell-1 .. cell+2.
     w0 = one_minus * one_minus * one_minus * (1.0 / 6.0)
     w1 = 0.5 * x3 - x2 + 2.0 / 3.0
     w2 = -0.5 * x3 + 0.5 * x2 + 0.5 * x + 1.0 / 6.0
@@ -106,6 +82,12 @@ def _bspline_block(coefficients, start, n, tau):
         + w2 * coefficients[start + after]
         + w3 * coefficients[start + after2]
     )
+
+
+@njit(cache=True, inline="always")
+def bspline_radius(coefficients, tau):
+    """Periodic cubic B-spline value at angle tau [rad] (any real tau)."""
+    return _bspline_block(coefficients, 0, coefficients.shape[0], tau)
 
 
 @njit(cache=True, inline="always")

@@ -32,7 +32,7 @@ TARGET_SPEEDUP = 1.8
 def sweep_spec():
     moments = list(np.linspace(-225.0, -600.0, CASES))
     return build_sweep({"sweep": {"name": "bench", "seed": 1},
-                        "base": {"surface": {"nodes": 1024}, "outer": {"final_time": 0.2}},
+                        "base": {"surface": {"nodes": 1024}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.2}},
                         "grid": {"model.moment": moments}}, source="bench sweep")
 
 
@@ -116,9 +116,9 @@ def cosim_once(config, records: str):
 
 def bench_protocol() -> None:
     from railwear.evolution.driver import Driver, build_simulation
-    from railwear.io.config import benchmark_config
+    from railwear.io.config import build_config
 
-    config = benchmark_config(final_time=0.5)
+    config = build_config({"outer": {"scheme": "heun", "step": 0.05, "final_time": 0.5}})
     started = time.perf_counter()
     reference = Driver(build_simulation(config)).run()
     in_process = time.perf_counter() - started

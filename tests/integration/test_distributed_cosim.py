@@ -25,7 +25,7 @@ from railwear.io.results import ResultsStore
 from railwear.wear.collection import DynamicState
 
 # A short case: 256 nodes, 6 Heun steps = 13 collections of about 5 ms each.
-CASE = {"surface": {"nodes": 256}, "outer": {"final_time": 0.3}}
+CASE = {"surface": {"nodes": 256}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.3}}
 TOLERANCE = 1e-12
 WAIT = 120.0  # s: generous bound for any one wait (slow CI, numba cache loading)
 

@@ -21,7 +21,7 @@ from railwear.distributed.sweep import build_sweep, run_on_client, run_serial, t
 from railwear.evolution.driver import Driver, build_simulation  # noqa: E402
 from railwear.io.config import build_config  # noqa: E402
 
-SMALL = {"surface": {"nodes": 256}, "outer": {"final_time": 0.3}}
+SMALL = {"surface": {"nodes": 256}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.3}}
 
 SWEEP = {
     "sweep": {"name": "test", "seed": 7},

@@ -32,7 +32,7 @@ PARTNER = Path(__file__).resolve().parents[2] / "partners" / "disk_partner.py"
 CASE = {
     "surface": {"nodes": 256},
     "collection": {"warmup": 0.5, "interval": 0.5, "min_window": 1.0},
-    "outer": {"final_time": 0.1},
+    "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.1},
 }
 
 

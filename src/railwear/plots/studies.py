@@ -194,3 +194,42 @@ def plot_high_speed(results: list[dict], path: Path) -> Path:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
     return _save(fig, path)
+
+
+def plot_random_ground(tau, result: dict, settings, path: Path) -> Path:
+    """Ideal track's P_bar and running means on random ground (Fig. 14); difference vs window per seed."""
+    degrees = np.degrees(tau)
+    fig = plt.figure(figsize=(14, 7))
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.3, 1], height_ratios=[1.3, 1])
+    top, bottom, right = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[:, 1])
+    case = result["cases"][0]
+    top.plot(degrees, result["ideal"], "k-", lw=1.8, label="ideal track")
+    for w, mean, style in zip(case["windows"], case["means"], (":", "--", "-.")):
+        top.plot(degrees, mean, style, lw=1.0, label=f"random ground, mean over {w:.3g} s")
+        bottom.plot(degrees, (mean - result["ideal"]) * 1e3, style, lw=1.0, label=f"{w:.3g} s")
+    top.set_ylabel("P_bar [W]")
+    top.set_title(f"trough wheel, ground std {settings.irregularity * 1e6:g} um (seed {case['seed']})")
+    top.legend(fontsize=8, loc="lower left")
+    bottom.set_ylabel("mean on random ground - ideal [mW]")
+    bottom.set_xlabel("surface angle tau [deg]")
+    bottom.legend(fontsize=8, ncol=3)
+    for ax in (top, bottom):
+        ax.set_xticks(np.arange(0, 361, 45))
+        ax.grid(alpha=0.3)
+    for c in result["cases"]:
+        beat = c["lines"][0]
+        label = f"seed {c['seed']}"
+        if beat["beat_time"] > max(settings.windows):
+            label += f": line locked to order {beat['order']} (beat {beat['beat_time']:.0f} s)"
+        elif c["resonance_gap"] < 0.5:
+            label += f": line {c['resonance_gap']:.2f} Hz from the contact resonance"
+        right.loglog(c["windows"], c["rms_difference"], "o-", lw=0.8, ms=4, label=label)
+    windows = np.array(result["cases"][0]["windows"])
+    right.loglog(windows, result["median"], "k-", lw=2.5, label="median over seeds")
+    right.loglog(windows, result["median"][0] * np.sqrt(windows[0] / windows), "k:", lw=1, label="~ 1 / sqrt(window)")
+    right.set_xlabel("rolling time (window) [s]")
+    right.set_ylabel("RMS difference from the ideal track's P_bar [W]")
+    right.set_title("the averaging effect")
+    right.legend(fontsize=7, loc="lower left")
+    right.grid(alpha=0.3, which="both")
+    return _save(fig, path)

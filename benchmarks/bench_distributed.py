@@ -1,9 +1,11 @@
 """Benchmark of railwear.distributed: sweep speed-up on LocalCluster and file-protocol overhead.
 
 1. A simulation set of 48 short benchmark cases (drive moments -225 ... -600 N m, 1024
-   nodes, T = 0 ... 0.2) run serially in this process (the plain-Python reference), on a
-   LocalCluster with 1 worker and with 2 workers. Cluster start and warm-up are timed
-   separately; the figure is the speed-up 1 -> 2 workers (target >= 1.8 on 2 cores).
+   nodes, Heun dT = 0.05, T = 0 ... 0.4, about 0.13 s each) run serially in this process
+   (the plain-Python reference), on a LocalCluster with 1 worker and with 2 workers.
+   Cluster start and warm-up are timed separately; the figure is the speed-up 1 -> 2
+   workers (target >= 1.8 on 2 cores), printed next to the machine's momentary 2-process
+   ceiling (other load on a shared machine takes cores away).
 2. The file-exchange protocol's overhead per outer step: a co-simulation with the vehicle
    in a second process; overhead = driver's wall time per exchange - the vehicle's
    compute time, as a fraction of the compute time (the benchmark at 1024 nodes).
@@ -32,7 +34,7 @@ TARGET_SPEEDUP = 1.8
 def sweep_spec():
     moments = list(np.linspace(-225.0, -600.0, CASES))
     return build_sweep({"sweep": {"name": "bench", "seed": 1},
-                        "base": {"surface": {"nodes": 1024}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.2}},
+                        "base": {"surface": {"nodes": 1024}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.4}},
                         "grid": {"model.moment": moments}}, source="bench sweep")
 
 

@@ -248,38 +248,33 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float
     collector = None
     answered: set[tuple[str, int, str]] = set()
     reported: set[tuple[str, int, int]] = set()
-    settled: set[tuple[str, int, int]] = set()  # file versions answered or found stale
+    settled: set[tuple[str, int, int]] = set()  # file versions found stale
+    settled_names: set[str] = set()  # geometry files answered in the current run
     finished_when_seen: set[str] = set()
     serving: set[str] = set()
     last_activity = time.monotonic()
     interval = poll
     producer = f"railwear {__version__} vehicle"
+    def on_bad_run_file(message: str) -> None:
+        if message not in reported_messages:
+            reported_messages.add(message)
+            log(f"cosim vehicle: {message}; waiting for a valid one")
+
+    run_file = _WatchedFile(exchange / fx.RUN_FILE, fx.decode_run, on_bad_run_file)
+    finished_file = _WatchedFile(exchange / fx.FINISHED_FILE, fx.decode_finished)
+    reported_messages: set[str] = set()
     while True:
         busy = False
-        run_text = fx.read_text(exchange / fx.RUN_FILE) if exchange.exists() else None
-        info = None
-        if run_text is not None:
-            try:
-                info = fx.decode_run(run_text)
-            except fx.ProtocolError as exc:
-                key = ("run", len(run_text), 0)
-                if key not in reported:
-                    reported.add(key)
-                    log(f"cosim vehicle: rejected {fx.RUN_FILE}: {exc}; waiting for a valid one")
+        info = run_file.value()
         if info is not None and info.run_id != run_id:
             run_id = info.run_id
             records = info.records
             collector = _build_local_collector(info.config_toml)
             settled.clear()
+            settled_names.clear()
             log(f"cosim vehicle: serving run {run_id} ({info.nodes} nodes) in {exchange}")
             stats.runs.append(run_id)
-        finished_run = None
-        finished_text = fx.read_text(exchange / fx.FINISHED_FILE) if exchange.exists() else None
-        if finished_text is not None:
-            try:
-                finished_run = fx.decode_finished(finished_text)
-            except fx.ProtocolError:
-                finished_run = None
+        finished_run = finished_file.value()
         if run_id is not None and finished_run == run_id:
             if run_id in serving:
                 log(f"cosim vehicle: run {run_id} finished after {stats.answered} answers")
@@ -292,6 +287,8 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float
         elif run_id is not None and collector is not None:
             serving.add(run_id)
             for kind, step, path in _geometry_files(exchange):
+                if path.name in settled_names:
+                    continue  # answered in this run: no need to look again
                 try:
                     stat = path.stat()
                 except FileNotFoundError:
@@ -322,7 +319,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float
                     continue
                 if _already_answered(exchange / fx.wear_name(step), request):
                     answered.add(key)
-                    settled.add(version)
+                    settled_names.add(path.name)
                     continue
                 started = time.perf_counter()
                 collector.restore(_state(request.state_y, request.state_t, request.state_step, request.state_level))
@@ -331,7 +328,7 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float
                 answer = answer_from_result(result, request, producer, compute_time=elapsed, records=records)
                 fx.write_atomic(exchange / fx.wear_name(step), fx.encode_wear(answer))
                 answered.add(key)
-                settled.add(version)
+                settled_names.add(path.name)
                 stats.answered += 1
                 busy = True
                 if throttle > 0:
@@ -346,6 +343,35 @@ def serve_vehicle(exchange: str | Path, *, poll: float = 0.0005, max_poll: float
         time.sleep(interval)
         if idle > 1.0:  # poll fast while a run is active, then back off
             interval = min(max_poll, interval * 2.0)
+
+
+class _WatchedFile:
+    """A protocol file decoded again only when it changes (size, mtime or inode)."""
+
+    def __init__(self, path: Path, decoder, on_reject: Logger | None = None):
+        self.path = path
+        self.decoder = decoder
+        self.on_reject = on_reject
+        self.version = None
+        self.decoded = None
+
+    def value(self):
+        try:
+            stat = self.path.stat()
+        except FileNotFoundError:
+            self.version, self.decoded = None, None
+            return None
+        version = (stat.st_size, stat.st_mtime_ns, stat.st_ino)
+        if version != self.version:
+            self.version = version
+            text = fx.read_text(self.path)
+            try:
+                self.decoded = self.decoder(text, self.path.name) if text is not None else None
+            except fx.ProtocolError as exc:
+                self.decoded = None
+                if self.on_reject:
+                    self.on_reject(f"rejected {self.path.name}: {exc}")
+        return self.decoded
 
 
 def _geometry_files(exchange: Path):

@@ -38,7 +38,10 @@ def plot_growth_spectrum(spectrum, path: Path, unsettled=None, resonance: float 
         top.text(resonance, top.get_ylim()[1], " contact resonance", va="top", color="grey", fontsize=8)
     unstable = orders[growth > 0]
     title = f"linear spectrum, M = {spectrum.moment:g} N m"
-    title += f": unstable orders {', '.join(str(n) for n in unstable)}" if unstable.size else ": no unstable order"
+    if unstable.size:
+        title += f": unstable order{'s' if unstable.size > 1 else ''} {', '.join(str(n) for n in unstable)}"
+    else:
+        title += ": no unstable order"
     top.set_title(title)
     top.legend(fontsize=8)
     top.grid(alpha=0.3, which="both")

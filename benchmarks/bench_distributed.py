@@ -67,6 +67,23 @@ def machine_parallelism(tasks: int = 8, n: int = 3_000_000) -> float:
     return times[1] / times[2]
 
 
+def pool_times(spec) -> dict:
+    """The same cases on a plain multiprocessing Pool of 1 and 2 processes (no Dask) [s]."""
+    from multiprocessing import get_context
+
+    from railwear.distributed.sweep import run_case
+
+    arguments = [(case.config.to_toml(), case.seed) for case in spec.cases]
+    times = {}
+    for processes in (1, 2):
+        with get_context("spawn").Pool(processes, initializer=_warm_up) as pool:
+            pool.map(_burn, [1000] * processes)  # wait until every process has warmed up
+            started = time.perf_counter()
+            pool.starmap(run_case, arguments, chunksize=1)
+            times[processes] = time.perf_counter() - started
+    return times
+
+
 def bench_sweep() -> None:
     from distributed import Client
 
@@ -88,6 +105,9 @@ def bench_sweep() -> None:
               f"(+ {ready:.1f} s cluster start and warm-up), failed {failed}, identical to serial: {identical}")
     speedup = times[1] / times[2]
     ceiling = machine_parallelism()
+    pool = pool_times(spec)
+    print(f"  the same cases on a plain multiprocessing Pool (no Dask): 1 process {pool[1]:.2f} s, "
+          f"2 processes {pool[2]:.2f} s, speed-up {pool[1] / pool[2]:.2f}")
     print(f"sweep speed-up 1 -> 2 workers: {speedup:.2f} (target >= {TARGET_SPEEDUP}, cores {os.cpu_count()}); "
           f"2 workers vs serial reference: {serial.wall_time / times[2]:.2f}x; ratio to target {speedup / TARGET_SPEEDUP:.2f}")
     print(f"  machine's 2-process speed-up for a plain-Python CPU loop right now: {ceiling:.2f} "

@@ -16,6 +16,9 @@ def test_high_speed_study(tmp_path):
     # step (halving it moves the life by less than 1 %).
     assert facts["outer_step_high"] < facts["heun_step_limit_high"]
     assert facts["life_high_half_step"] == pytest.approx(facts["life_high"], rel=0.01)
+    # Second method: the adaptive scheme (error control, no step from the spectrum) agrees.
+    assert facts["life_high_adaptive"] == pytest.approx(facts["life_high"], rel=0.01)
+    assert facts["order_high_adaptive"] == 2
     # Base case: order 8 and lift-off near T = 4.4 (the foundation's measured life).
     assert facts["order_base"] == 8
     assert 3.5 < facts["life_base"] < 5.5

@@ -182,15 +182,16 @@ def plot_high_speed(results: list[dict], path: Path) -> Path:
         fig.colorbar(mesh, ax=ax, label="r - mean(r) [um]")
         life = r["life"]
         life_text = f"life {life:.3g}" if np.isfinite(life) else "no lift-off"
-        ax.set_title(f"M = {r['moment']:g} N m, dT = {r['step']:g}: order {int(r['dominant_order'][-1])}, {life_text}",
+        ax.set_title(f"M = {r['moment']:g} N m, Heun dT = {r['step']:g}: order {int(r['dominant_order'][-1])}, {life_text}",
                      fontsize=10)
         ax.set_xlabel("surface angle tau [deg]")
         ax.set_ylabel("slow time T [1e6 s]")
         ax.set_xticks(np.arange(0, 361, 90))
     ax = axes.flat[3]
-    for r in results:
-        ax.semilogy(r["slow_time"], r["dominant_amplitude"] * 1e6, ".-", ms=3,
-                    label=f"M = {r['moment']:g}, dT = {r['step']:g}")
+    for r, style in zip(results, ("o-", "s-", "x--", "^-", "+:")):
+        step = "adaptive" if r.get("scheme") == "adaptive" else f"Heun dT = {r['step']:g}"
+        ax.semilogy(r["slow_time"], r["dominant_amplitude"] * 1e6, style, ms=3, lw=1,
+                    label=f"M = {r['moment']:g}, {step}: life {r['life']:.3g}")
     ax.set_xlabel("slow time T [1e6 s]")
     ax.set_ylabel("dominant harmonic amplitude [um]")
     ax.set_title("growth to lift-off")

@@ -4,9 +4,11 @@ The benchmark is run with the outer loop to the first loss of contact for the ba
 (M = -225 N m) and for M = -2000 N m; the dominant order and the life (slow time of lift-off)
 are compared. At high speed the linear spectrum has strongly damped orders near the contact
 resonance (|lambda| ~ 135 per unit T at order 3), which limits the explicit outer step:
-the step is chosen from the spectrum (:func:`~railwear.studies.growth_spectrum.explicit_step_limit`)
-and checked by halving it, and the run with the foundation's default step (dT = 0.05, beyond
-the limit) is kept to show what an unstable outer step does.
+the fixed Heun step is chosen from the spectrum
+(:func:`~railwear.studies.growth_spectrum.explicit_step_limit`) and checked by halving it and
+against the adaptive scheme (the run default since the high-speed finding); the run with the
+foundation's first default, a fixed Heun step dT = 0.05 (beyond the limit), is kept to show
+what an unstable outer step does.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from railwear.studies.polygonisation_map import map_cases
 
 BASE_MOMENT = -225.0
 HIGH_MOMENT = -2000.0
-DEFAULT_STEP = 0.05  # the foundation's Heun step [slow time]
+DEFAULT_STEP = 0.05  # the foundation's first default: fixed Heun step [slow time]
 STEP_SAFETY = 0.5  # fraction of the Heun stability limit used
 
 
@@ -35,6 +37,7 @@ class Case:
     moment: float
     step: float
     final_time: float = 8.0
+    scheme: str = "heun"
 
 
 def nice_step(limit: float, safety: float = STEP_SAFETY, largest: float = DEFAULT_STEP) -> float:
@@ -60,7 +63,7 @@ def stable_step(moment: float, orders=range(1, 13), settings: SpectrumSettings =
 def run_case(case: Case) -> dict:
     """Run the benchmark (trough wheel, Heun) to lift-off or ``final_time``; the rows it needs, as arrays."""
     config = build_config({"model": {"moment": case.moment},
-                           "outer": {"scheme": "heun", "step": case.step, "final_time": case.final_time}},
+                           "outer": {"scheme": case.scheme, "step": case.step, "final_time": case.final_time}},
                           source=f"high-speed study case {case.name}")
     outcome = Driver(build_simulation(config)).run()
     rows = outcome.rows
@@ -68,6 +71,8 @@ def run_case(case: Case) -> dict:
         "name": case.name,
         "moment": case.moment,
         "step": case.step,
+        "scheme": case.scheme,
+        "outer_steps": len(rows) - 1,
         "life": outcome.life,
         "slow_time": np.array([r["slow_time"] for r in rows]),
         "radius": np.array([r["radius"] for r in rows]),
@@ -85,6 +90,7 @@ def study_cases(high_step: float) -> list[Case]:
         Case("high", HIGH_MOMENT, high_step),
         Case("high_half_step", HIGH_MOMENT, high_step / 2),
         Case("high_default_step", HIGH_MOMENT, DEFAULT_STEP),
+        Case("high_adaptive", HIGH_MOMENT, DEFAULT_STEP, scheme="adaptive"),
     ]
 
 
@@ -97,10 +103,10 @@ def run_study(out: Path, workers: int = 2) -> list[Path]:
     base_step, base_limit = stable_step(BASE_MOMENT)
     results = map_cases(run_case, study_cases(step), workers)
     by_name = {r["name"]: r for r in results}
-    rows = [[r["name"], r["moment"], r["speed"], r["step"], r["life"], int(r["dominant_order"][-1]),
-             float(r["dominant_amplitude"][-1]), len(r["slow_time"]) - 1] for r in results]
+    rows = [[r["name"], r["moment"], r["speed"], r["scheme"], r["step"], r["life"], int(r["dominant_order"][-1]),
+             float(r["dominant_amplitude"][-1]), r["outer_steps"]] for r in results]
     paths = [write_csv(out / "high_speed.csv",
-                       ["case", "moment", "speed_m_s", "outer_step", "life", "dominant_order_at_end",
+                       ["case", "moment", "speed_m_s", "scheme", "outer_step", "life", "dominant_order_at_end",
                         "dominant_amplitude_at_end_m", "outer_steps"], rows)]
     base, high, half = by_name["base"], by_name["high"], by_name["high_half_step"]
     summary = {
@@ -112,6 +118,9 @@ def run_study(out: Path, workers: int = 2) -> list[Path]:
         "life_high_half_step": half["life"],
         "life_ratio_base_over_high": base["life"] / high["life"],
         "life_high_default_step": by_name["high_default_step"]["life"],
+        "life_high_adaptive": by_name["high_adaptive"]["life"],
+        "order_high_adaptive": int(by_name["high_adaptive"]["dominant_order"][-1]),
+        "outer_steps_high_adaptive": by_name["high_adaptive"]["outer_steps"],
         "order_base": int(base["dominant_order"][-1]),
         "order_high": int(high["dominant_order"][-1]),
         "order_high_default_step": int(by_name["high_default_step"]["dominant_order"][-1]),

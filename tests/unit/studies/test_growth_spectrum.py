@@ -99,7 +99,7 @@ def test_rates_agree_with_the_outer_loop(moment, order, step, final_time, tolera
     config = build_config({
         "model": {"moment": moment},
         "surface": {"initial": "harmonic", "harmonic_order": order, "harmonic_amplitude": 1e-6},
-        "outer": {"step": step, "final_time": final_time},
+        "outer": {"scheme": "heun", "step": step, "final_time": final_time},
     })
     rows = Driver(build_simulation(config)).run().rows
     times = np.array([r["slow_time"] for r in rows])

@@ -19,7 +19,7 @@ def test_nice_step():
 
 
 def _run(step, final_time):
-    config = build_config({"model": {"moment": -2000.0}, "outer": {"step": step, "final_time": final_time}})
+    config = build_config({"model": {"moment": -2000.0}, "outer": {"scheme": "heun", "step": step, "final_time": final_time}})
     return Driver(build_simulation(config)).run()
 
 

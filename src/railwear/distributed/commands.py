@@ -186,7 +186,7 @@ def sweep(
 
 
 def sweep_study(
-    study: str = typer.Argument(..., help="polygonisation-map or high-speed (the studies with a case map)"),
+    study: str = typer.Argument(..., help="polygonisation-map, high-speed or random-ground (the studies with a case map)"),
     out: Path = typer.Option(..., "--out", help="output directory (the study's files)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT"),
     workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)"),

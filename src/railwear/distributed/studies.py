@@ -1,4 +1,4 @@
-"""The studies' case maps on Dask: polygonisation map and high-speed study (issue 3).
+"""The studies' case maps on Dask: polygonisation map, high-speed and random-ground studies (issue 3).
 
 :mod:`railwear.studies` runs its independent cases through ``map_cases(function, cases,
 workers)`` (a process pool). :func:`dask_map` does the same on a Dask cluster with the
@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 from typing import Callable, Iterable
 
-STUDIES = {"polygonisation-map": "polygonisation_map", "high-speed": "high_speed"}
+STUDIES = {"polygonisation-map": "polygonisation_map", "high-speed": "high_speed", "random-ground": "random_ground"}
 
 
 class CaseError(RuntimeError):
@@ -51,12 +51,19 @@ def dask_map(function: Callable, cases: Iterable, client, progress: bool = False
 @contextlib.contextmanager
 def studies_on_dask(client, progress: bool = False):
     """Within the block, the studies' ``map_cases`` run their cases on ``client``'s cluster."""
-    from railwear.studies import high_speed, polygonisation_map
+    import importlib
 
     def mapper(function, cases, workers=2):
         return dask_map(function, cases, client, progress)
 
-    modules = [polygonisation_map, high_speed]
+    modules = []
+    for name in STUDIES.values():
+        try:
+            module = importlib.import_module(f"railwear.studies.{name}")
+        except ImportError:
+            continue
+        if hasattr(module, "map_cases"):
+            modules.append(module)
     saved = [module.map_cases for module in modules]
     for module in modules:
         module.map_cases = mapper

@@ -4,8 +4,9 @@
    nodes, Heun dT = 0.05, T = 0 ... 0.4, about 0.13 s each) run serially in this process
    (the plain-Python reference), on a LocalCluster with 1 worker and with 2 workers.
    Cluster start and warm-up are timed separately; the figure is the speed-up 1 -> 2
-   workers (target >= 1.8 on 2 cores), printed next to the machine's momentary 2-process
-   ceiling (other load on a shared machine takes cores away).
+   workers (target >= 1.8 on 2 cores), printed next to the same cases' speed-up on a
+   plain multiprocessing Pool measured in turns with it (other load on a shared machine
+   takes cores away; the Pool shows what the machine gave at the time).
 2. The file-exchange protocol's overhead per outer step: a co-simulation with the vehicle
    in a second process; overhead = driver's wall time per exchange - the vehicle's
    compute time, as a fraction of the compute time (the benchmark at 1024 nodes).
@@ -31,9 +32,12 @@ CASES = 48
 TARGET_SPEEDUP = 1.8
 
 
-def sweep_spec():
+REPEATS = 3  # best of: other sessions' jobs come and go on the shared machine
+
+
+def sweep_spec(seed: int = 1):
     moments = list(np.linspace(-225.0, -600.0, CASES))
-    return build_sweep({"sweep": {"name": "bench", "seed": 1},
+    return build_sweep({"sweep": {"name": "bench", "seed": seed},
                         "base": {"surface": {"nodes": 1024}, "outer": {"scheme": "heun", "step": 0.05, "final_time": 0.4}},
                         "grid": {"model.moment": moments}}, source="bench sweep")
 
@@ -49,69 +53,58 @@ def _burn(n: int) -> float:
     return total
 
 
-def machine_parallelism(tasks: int = 8, n: int = 3_000_000) -> float:
-    """Speed-up of a plain-Python CPU loop on 2 processes against 1, measured now.
+def bench_sweep() -> None:
+    """Dask with 1 and 2 workers and a plain Pool with 1 and 2 processes, measured in turns.
 
-    Other work on the machine takes cores away; this is the ceiling any 2-worker speed-up
-    can reach at the moment of the benchmark.
+    All four executors are started first; then each repeat runs the 48 cases on each of
+    them in turn, so all four see the same (changing) load of the shared machine, and the
+    best of the repeats is kept.
     """
+    from contextlib import ExitStack
     from multiprocessing import get_context
 
-    times = {}
-    for processes in (1, 2):
-        with get_context("spawn").Pool(processes) as pool:
-            pool.map(_burn, [1000] * processes)
-            started = time.perf_counter()
-            pool.map(_burn, [n] * tasks, chunksize=1)
-            times[processes] = time.perf_counter() - started
-    return times[1] / times[2]
-
-
-def pool_times(spec) -> dict:
-    """The same cases on a plain multiprocessing Pool of 1 and 2 processes (no Dask) [s]."""
-    from multiprocessing import get_context
+    from distributed import Client
 
     from railwear.distributed.sweep import run_case
-
-    arguments = [(case.config.to_toml(), case.seed) for case in spec.cases]
-    times = {}
-    for processes in (1, 2):
-        with get_context("spawn").Pool(processes, initializer=_warm_up) as pool:
-            pool.map(_burn, [1000] * processes)  # wait until every process has warmed up
-            started = time.perf_counter()
-            pool.starmap(run_case, arguments, chunksize=1)
-            times[processes] = time.perf_counter() - started
-    return times
-
-
-def bench_sweep() -> None:
-    from distributed import Client
 
     spec = sweep_spec()
     _warm_up()
     serial = run_serial(spec)
     print(f"sweep: {CASES} cases serial in this process (reference): {serial.wall_time:.2f} s")
-    times = {}
-    for workers in (1, 2):
+    arguments = [(case.config.to_toml(), case.seed) for case in spec.cases]
+    times = {key: np.inf for key in ("dask-1", "dask-2", "pool-1", "pool-2")}
+    with ExitStack() as stack:
         started = time.perf_counter()
-        with local_cluster(workers) as cluster, Client(cluster) as client:
-            client.run(_worker_warm_up)
-            ready = time.perf_counter() - started
-            outcome = run_on_client(spec, client)
-        times[workers] = outcome.wall_time
-        identical = results_of(outcome) == results_of(serial)
-        failed = sum(1 for c in outcome.cases if c.error)
-        print(f"sweep: {CASES} cases on {workers} LocalCluster worker(s): {outcome.wall_time:.2f} s "
-              f"(+ {ready:.1f} s cluster start and warm-up), failed {failed}, identical to serial: {identical}")
-    speedup = times[1] / times[2]
-    ceiling = machine_parallelism()
-    pool = pool_times(spec)
-    print(f"  the same cases on a plain multiprocessing Pool (no Dask): 1 process {pool[1]:.2f} s, "
-          f"2 processes {pool[2]:.2f} s, speed-up {pool[1] / pool[2]:.2f}")
+        clients = {}
+        for workers in (1, 2):
+            cluster = stack.enter_context(local_cluster(workers))
+            clients[workers] = stack.enter_context(Client(cluster))
+            clients[workers].run(_worker_warm_up)
+        pools = {n: stack.enter_context(get_context("spawn").Pool(n, initializer=_warm_up)) for n in (1, 2)}
+        for n, pool in pools.items():
+            pool.map(_burn, [1000] * n)  # returns once every process has warmed up
+        print(f"sweep: clusters and pools started and warmed up in {time.perf_counter() - started:.1f} s")
+        identical = True
+        for repeat in range(REPEATS):
+            for workers, client in clients.items():
+                # Another base seed per repeat: new task keys, so nothing is served from memory.
+                outcome = run_on_client(sweep_spec(seed=1 + repeat), client)
+                identical &= results_of(outcome) == results_of(serial)
+                identical &= not any(c.error for c in outcome.cases)
+                times[f"dask-{workers}"] = min(times[f"dask-{workers}"], outcome.wall_time)
+            for n, pool in pools.items():
+                begun = time.perf_counter()
+                pool.starmap(run_case, arguments, chunksize=1)
+                times[f"pool-{n}"] = min(times[f"pool-{n}"], time.perf_counter() - begun)
+    speedup = times["dask-1"] / times["dask-2"]
+    pool_speedup = times["pool-1"] / times["pool-2"]
+    print(f"sweep: {CASES} cases on LocalCluster (best of {REPEATS}): 1 worker {times['dask-1']:.2f} s, "
+          f"2 workers {times['dask-2']:.2f} s; every case identical to the serial run: {identical}")
+    print(f"sweep: the same cases on a plain multiprocessing Pool (no Dask, best of {REPEATS}): "
+          f"1 process {times['pool-1']:.2f} s, 2 processes {times['pool-2']:.2f} s, speed-up {pool_speedup:.2f}")
     print(f"sweep speed-up 1 -> 2 workers: {speedup:.2f} (target >= {TARGET_SPEEDUP}, cores {os.cpu_count()}); "
-          f"2 workers vs serial reference: {serial.wall_time / times[2]:.2f}x; ratio to target {speedup / TARGET_SPEEDUP:.2f}")
-    print(f"  machine's 2-process speed-up for a plain-Python CPU loop right now: {ceiling:.2f} "
-          f"(other load lowers it below 2); sweep speed-up / that ceiling: {speedup / ceiling:.2f}")
+          f"ratio to target {speedup / TARGET_SPEEDUP:.2f}; ratio to the plain Pool's {speedup / pool_speedup:.2f}; "
+          f"2 workers vs serial reference {serial.wall_time / times['dask-2']:.2f}x")
 
 
 def cosim_once(config, records: str):

@@ -294,7 +294,7 @@ def local_cluster(workers: int | None = None):
     from distributed import LocalCluster
 
     return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        silence_logs=logging.ERROR, dashboard_address=None)
+                        silence_logs=logging.ERROR, dashboard_address="127.0.0.1:0")
 
 
 def run_sweep(spec: SweepSpec, *, scheduler: str | None = None, workers: int | None = None,

@@ -125,7 +125,9 @@ def growth_spectrum(moment: float, orders, settings: SpectrumSettings = Spectrum
     """The rates lambda_n for the given orders, each with eps and eps/2 (linearity check)."""
     orders = np.array(list(orders), dtype=int)
     if orders.size == 0 or orders.min() < 1 or not 2 * orders.max() < settings.nodes:
-        raise StudyError(f"orders {orders.tolist()}: need orders >= 1 with 2 n < nodes ({settings.nodes})")
+        shown = f"{orders.min()}..{orders.max()}" if orders.size else "(none)"
+        raise StudyError(f"orders {shown}: need orders >= 1 with 2 n < nodes ({settings.nodes}), "
+                         f"i.e. at most {(settings.nodes - 1) // 2}")
     rates = np.array([linear_rate(moment, int(n), settings) for n in orders])
     halves = np.array([linear_rate(moment, int(n), settings, settings.amplitude / 2) for n in orders])
     return Spectrum(float(moment), orders, rates, halves, settings)

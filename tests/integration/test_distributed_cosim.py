@@ -151,8 +151,9 @@ def test_truncated_and_stale_answers_are_rejected_and_waited_for(tmp_path, refer
     simulation.collector.restore(DynamicState(request.state_y, request.state_t, request.state_step))
     good = fx.encode_wear(answer_from_result(simulation.collector.collect(request.values), request, "test"))
     wear_path = exchange / fx.wear_name(0)
-    # A partial file, as a non-atomic copy (FTP, sync tool) would leave it.
-    wear_path.write_text(good[: len(good) // 2])
+    # A partial file, as a non-atomic copy (FTP, sync tool) leaves it. (Put in place by a
+    # rename so that the driver cannot also catch it empty, half-created by this test.)
+    fx.write_atomic(wear_path, good[: len(good) // 2])
     _wait_until(lambda: "rejected wear_000000.txt" in log.read_text(), "the truncated file's rejection")
     assert "truncated" in log.read_text()
     # A complete, valid file of another run: stale.

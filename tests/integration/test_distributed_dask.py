@@ -71,9 +71,11 @@ def test_sweep_with_a_worker_killed_mid_run_completes_identically(tmp_path, warm
         if killed:
             return
         processing = {address: keys for address, keys in client.processing().items() if keys}
+        if not processing:
+            return  # no task running at this instant: try at the next completion
         pids = client.run(os.getpid)
-        address = sorted(processing)[0] if processing else sorted(pids)[0]
-        killed.update(address=address, busy=list(processing.get(address, [])))
+        address = sorted(processing)[0]
+        killed.update(address=address, busy=list(processing[address]))
         os.kill(pids[address], signal.SIGKILL)
 
     parallel = run_on_client(spec, client, on_result=kill_a_busy_worker)

@@ -58,8 +58,10 @@ def collect(values: np.ndarray, *, moment: float = -225.0, frozen_normal_force: 
     surface = make_surface(representation, values, **options)
     parameters = DiskParameters(moment=moment, frozen_normal_force=frozen_normal_force, **(model_options or {}))
     model = DiskModel(parameters, characteristic_radius=NOMINAL_RADIUS)
-    collector = WearCollector(model, inner or InnerSettings(), settings or FixedWindow().settings())
-    return collector.collect(surface, DynamicState(model.initial_state(surface)))
+    inner = inner or InnerSettings()
+    collector = WearCollector(model, inner, settings or FixedWindow().settings())
+    # The state's step is rk4's fixed step and dopri5's first trial step.
+    return collector.collect(surface, DynamicState(model.initial_state(surface), 0.0, inner.step))
 
 
 def fourier_coefficient(values: np.ndarray, order: int) -> complex:

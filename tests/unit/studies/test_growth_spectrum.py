@@ -109,3 +109,28 @@ def test_rates_agree_with_the_outer_loop(moment, order, step, final_time, tolera
     rate = linear_rate(moment, order, SpectrumSettings())
     assert loop_growth == pytest.approx(rate.real, rel=tolerance)
     assert loop_migration == pytest.approx(-rate.imag / order, rel=tolerance)
+
+
+def test_order_8_rate_converges_in_the_inner_integration():
+    """Two integrators: adaptive DOPRI5 at tight tolerance and fixed-step RK4 (h = 0.25 ms).
+
+    RK4's step halving from 0.5 to 0.25 ms moved the rate by 4.6e-4 (1/16 of the 1 -> 0.5 ms
+    change: fourth order), so the two agree to 1e-4 of the rate. The default tolerances
+    (rtol = atol = 1e-9) give a rate 0.2 % low (measured 0.6362 vs 0.6374).
+    """
+    from railwear.integrate.inner import InnerSettings
+    from railwear.studies.common import FixedWindow, collect
+    from railwear.surfaces.shapes import harmonic_radius
+
+    values = harmonic_radius(node_angles(256), 0.5, 1e-7, 8)
+    window = FixedWindow(warmup=20.0, window=10.0).settings()
+
+    def rate(inner):
+        density = collect(values, settings=window, inner=inner).mean_power_density
+        return fourier_coefficient(-5e-6 * density, 8) / 1e-7
+
+    tight = rate(InnerSettings(rtol=1e-12, atol=1e-12))
+    fixed = rate(InnerSettings(method="rk4", step=2.5e-4))
+    default = rate(InnerSettings())
+    assert abs(fixed - tight) < 5e-4 * abs(tight)
+    assert abs(default - tight) < 5e-3 * abs(tight)

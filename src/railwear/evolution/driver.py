@@ -89,7 +89,8 @@ def build_simulation(config: RunConfig) -> Simulation:
     )
     c = config.collection
     collection = CollectionSettings(
-        warmup=c.warmup, interval=c.interval, min_window=c.min_window, max_window=c.max_window, tolerance=c.tolerance
+        warmup=c.warmup, first_warmup=c.first_warmup, interval=c.interval, min_window=c.min_window,
+        max_window=c.max_window, tolerance=c.tolerance,
     )
     state = DynamicState(model.initial_state(surface), 0.0, inner.step)
     collector = LocalCollector(WearCollector(model, inner, collection), surface, state)

@@ -81,6 +81,7 @@ class CollectionConfig(_Section):
     """[collection]: the wear-collection window (fast time, seconds)."""
 
     warmup: float = Field(1.0, ge=0)
+    first_warmup: float = Field(20.0, ge=0, description="warm-up of a run's first collection [s]")
     interval: float = Field(1.0, gt=0)
     min_window: float = Field(4.0, gt=0)
     max_window: float = Field(40.0, gt=0)

@@ -34,7 +34,10 @@ TWO_PI = 2.0 * math.pi
 class CollectionSettings:
     """Collection window settings (all times are fast time [s]).
 
-    warmup: discarded before the window; interval: monitoring interval (rounded to whole
+    warmup: discarded before the window; first_warmup: the same for the first collection
+    of a run (None: ``warmup``); the first one starts from the round wheel's steady state
+    and carries a free vertical vibration that decays over ~6 s (a 1 s warm-up left P_bar
+    biased by ~4 %), later ones continue from the carried state (run configs use 20 s); interval: monitoring interval (rounded to whole
     revolutions, at least one); min_window, max_window: bounds of the window; tolerance:
     the running mean has converged when max|P_bar_k - P_bar_{k-1}| <= tolerance *
     (range(P_bar_k) + range_floor * mean(P_bar_k)); trace_capacity: points of the phase
@@ -42,6 +45,7 @@ class CollectionSettings:
     """
 
     warmup: float = 1.0
+    first_warmup: float | None = None
     interval: float = 1.0
     min_window: float = 4.0
     max_window: float = 40.0
@@ -54,8 +58,10 @@ class CollectionSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"collection.{name} must be a positive number, got {value!r}")
-        if not (math.isfinite(self.warmup) and self.warmup >= 0):
-            raise ValueError(f"collection.warmup must be >= 0 s, got {self.warmup!r}")
+        for name in ("warmup", "first_warmup"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"collection.{name} must be >= 0 s, got {value!r}")
         if self.max_window < self.min_window:
             raise ValueError(
                 f"collection.max_window ({self.max_window} s) must be >= min_window ({self.min_window} s)"
@@ -137,13 +143,15 @@ class WearCollector:
         n = surface.n_nodes
         level = float(np.mean(surface.values))
         y = self.model.rebase_state(state.y)
-        if math.isfinite(state.surface_level):
+        first = not math.isfinite(state.surface_level)
+        if not first:
             y = self.model.follow_surface(y, state.surface_level, level)
         t, step = float(state.t), float(state.step)
         diagnostics = inner_kernel.new_diagnostics()
         lift_off = False
-        if s.warmup > 0:
-            chunk = self._advance(surface, y, t, step, t_stop=t + s.warmup, diagnostics=diagnostics)
+        warmup = s.first_warmup if (first and s.first_warmup is not None) else s.warmup
+        if warmup > 0:
+            chunk = self._advance(surface, y, t, step, t_stop=t + warmup, diagnostics=diagnostics)
             t, step = chunk.t, chunk.next_step
             lift_off = chunk.status == inner_kernel.LIFT_OFF
         energy = np.zeros(surface.values.size)

@@ -42,7 +42,8 @@ DEFAULT_MODEL = {
     "inertia": 37.5, "drag": 0.5, "load": -50000.0, "gravity": -9.81, "moment": -225.0,
     "frozen_normal_force": False,
 }
-DEFAULT_COLLECTION = {"warmup": 1.0, "interval": 1.0, "min_window": 4.0, "max_window": 40.0, "tolerance": 0.01}
+DEFAULT_COLLECTION = {"warmup": 1.0, "first_warmup": None, "interval": 1.0, "min_window": 4.0, "max_window": 40.0,
+                      "tolerance": 0.01}
 
 
 class BadFile(ValueError):
@@ -292,7 +293,11 @@ def collect(config: dict, values: np.ndarray, y0, t0: float, level0: float, h: f
     n = values.size
     level = float(np.mean(values))
     y = rebase(y0)
-    if math.isfinite(level0):
+    first = not math.isfinite(level0)  # no surface integrated on yet: the run's first collection
+    warmup = settings["warmup"]
+    if first and settings.get("first_warmup") is not None:
+        warmup = settings["first_warmup"]  # longer: the start from the round-wheel state rings
+    if not first:
         # Follow the surface's mean level quasi-statically (centre sinks, rolling speed kept).
         y[1] += level - level0
         y[5] *= level0 / level
@@ -304,8 +309,8 @@ def collect(config: dict, values: np.ndarray, y0, t0: float, level0: float, h: f
     revolutions, previous, change, converged = 0, None, math.inf, False
     checks = []
     try:
-        if settings["warmup"] > 0:
-            advance(rhs, state, h, t_stop=t0 + settings["warmup"], stats=stats)
+        if warmup > 0:
+            advance(rhs, state, h, t_stop=t0 + warmup, stats=stats)
         stats["energy"] = 0.0
         window_start = state[1]
         while True:

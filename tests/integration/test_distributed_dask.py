@@ -145,15 +145,12 @@ def test_dask_collector_on_a_named_worker_gives_the_in_process_result(warm, clus
 
 
 def test_studies_case_map_on_dask_equals_the_serial_map(warm, cluster):
-    from railwear.distributed.studies import studies_on_dask
+    from railwear.distributed.studies import dask_mapper
     from railwear.studies import polygonisation_map as study
     from railwear.studies.growth_spectrum import SpectrumSettings
 
     _, client = cluster
     settings = SpectrumSettings(nodes=64, warmup=1.0, window=1.0)
     serial = study.polygonisation_map([-225.0, -500.0], settings, workers=1)
-    with studies_on_dask(client):
-        assert study.map_cases.__module__ == "railwear.distributed.studies"  # routed while the block runs
-        on_dask = study.polygonisation_map([-225.0, -500.0], settings, workers=2)
+    on_dask = study.polygonisation_map([-225.0, -500.0], settings, workers=dask_mapper(client))
     assert on_dask == serial  # deterministic cases: identical numbers, same order
-    assert study.map_cases.__module__ == "railwear.studies.polygonisation_map"  # restored

@@ -1,15 +1,14 @@
 """The studies' case maps on Dask: polygonisation map, high-speed and random-ground studies (issue 3).
 
 :mod:`railwear.studies` runs its independent cases through ``map_cases(function, cases,
-workers)`` (a process pool). :func:`dask_map` does the same on a Dask cluster with the
-sweep's guarantees (one pure task per case keyed by index and content, so a lost worker's
-cases are rerun and none is counted twice; results in case order), and
-:func:`studies_on_dask` routes the studies' ``map_cases`` to it while a block runs.
+workers)`` (a process pool, or any mapper passed as ``workers``). :func:`dask_map` does the
+same on a Dask cluster with the sweep's guarantees (one pure task per case keyed by index
+and content, so a lost worker's cases are rerun and none is counted twice; results in case
+order); :func:`dask_mapper` makes it the studies' ``workers``.
 """
 
 from __future__ import annotations
 
-import contextlib
 from typing import Callable, Iterable
 
 STUDIES = {"polygonisation-map": "polygonisation_map", "high-speed": "high_speed", "random-ground": "random_ground"}
@@ -48,30 +47,13 @@ def dask_map(function: Callable, cases: Iterable, client, progress: bool = False
     return results
 
 
-@contextlib.contextmanager
-def studies_on_dask(client, progress: bool = False):
-    """Within the block, the studies' ``map_cases`` run their cases on ``client``'s cluster."""
-    import importlib
+def dask_mapper(client, progress: bool = False) -> Callable:
+    """A ``workers`` argument for the studies that runs their cases on ``client``'s cluster."""
 
-    def mapper(function, cases, workers=2):
+    def mapper(function, cases):
         return dask_map(function, cases, client, progress)
 
-    modules = []
-    for name in STUDIES.values():
-        try:
-            module = importlib.import_module(f"railwear.studies.{name}")
-        except ImportError:
-            continue
-        if hasattr(module, "map_cases"):
-            modules.append(module)
-    saved = [module.map_cases for module in modules]
-    for module in modules:
-        module.map_cases = mapper
-    try:
-        yield
-    finally:
-        for module, original in zip(modules, saved):
-            module.map_cases = original
+    return mapper
 
 
 def run_study_on_dask(study: str, out, client, progress: bool = False, **options) -> list:
@@ -81,5 +63,4 @@ def run_study_on_dask(study: str, out, client, progress: bool = False, **options
     if study not in STUDIES:
         raise ValueError(f"study {study!r} has no case map to distribute; choose one of {', '.join(STUDIES)}")
     module = importlib.import_module(f"railwear.studies.{STUDIES[study]}")
-    with studies_on_dask(client, progress):
-        return module.run_study(out, **options)
+    return module.run_study(out, workers=dask_mapper(client, progress), **options)

@@ -23,7 +23,7 @@ from railwear.evolution.driver import Driver, build_simulation
 from railwear.io.config import build_config
 from railwear.studies.common import StudyError, write_csv, write_json
 from railwear.studies.growth_spectrum import SpectrumSettings, explicit_step_limit, growth_spectrum
-from railwear.studies.polygonisation_map import map_cases
+from railwear.studies.polygonisation_map import Workers, map_cases
 
 BASE_MOMENT = -225.0
 HIGH_MOMENT = -2000.0
@@ -94,7 +94,7 @@ def study_cases(high_step: float) -> list[Case]:
     ]
 
 
-def run_study(out: Path, workers: int = 2) -> list[Path]:
+def run_study(out: Path, workers: Workers = 2) -> list[Path]:
     """Write high_speed.csv, summary.json and high_speed.png into ``out``."""
     from railwear.plots.studies import plot_high_speed
 

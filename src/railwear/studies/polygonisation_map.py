@@ -30,12 +30,19 @@ DEFAULT_MOMENTS = (-100.0, -150.0, -225.0, -300.0, -400.0, -550.0, -700.0, -900.
 ORDERS_BEYOND_RESONANCE = 4
 
 
-def map_cases(function: Callable, cases: Iterable, workers: int = 2) -> list:
+Workers = int | Callable[[Callable, list], list]
+
+
+def map_cases(function: Callable, cases: Iterable, workers: Workers = 2) -> list:
     """[function(case) for case in cases], in a pool of ``workers`` processes (1: in this process).
 
-    ``function`` must be a module-level function (it is pickled); results keep the case order.
+    ``workers`` may also be a mapper ``mapper(function, cases) -> results`` (e.g. the Dask
+    runner of :mod:`railwear.distributed.studies`). ``function`` must be a module-level
+    function (it is pickled); results keep the case order.
     """
     cases = list(cases)
+    if callable(workers):
+        return list(workers(function, cases))
     if workers < 1:
         raise StudyError(f"workers must be >= 1, got {workers}")
     if workers == 1 or len(cases) <= 1:
@@ -70,7 +77,7 @@ def spectrum_case(case: tuple[float, SpectrumSettings]) -> dict:
 
 
 def polygonisation_map(moments=DEFAULT_MOMENTS, settings: SpectrumSettings = SpectrumSettings(),
-                       workers: int = 2) -> list[dict]:
+                       workers: Workers = 2) -> list[dict]:
     """Map points (see :func:`spectrum_case`) sorted by speed."""
     moments = [float(m) for m in moments]
     bad = [m for m in moments if not m < 0]
@@ -81,7 +88,7 @@ def polygonisation_map(moments=DEFAULT_MOMENTS, settings: SpectrumSettings = Spe
 
 
 def run_study(out: Path, moments=DEFAULT_MOMENTS, settings: SpectrumSettings = SpectrumSettings(),
-              workers: int = 2) -> list[Path]:
+              workers: Workers = 2) -> list[Path]:
     """Write map.csv, map_rates.csv, summary.json and polygonisation_map.png into ``out``."""
     from railwear.plots.studies import plot_polygonisation_map
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from railwear.models.disk import DiskModel, DiskParameters, steady_state
 from railwear.studies.common import FixedWindow, StudyError, collect, trough_values, write_csv, write_json
-from railwear.studies.polygonisation_map import map_cases
+from railwear.studies.polygonisation_map import Workers, map_cases
 from railwear.surfaces.periodic import node_angles
 from railwear.wear.collection import CollectionSettings
 
@@ -116,7 +116,7 @@ def seed_case(case: tuple[int, GroundSettings]) -> dict:
             "min_normal_force": result.min_normal_force}
 
 
-def ground_differences(settings: GroundSettings = GroundSettings(), workers: int = 2) -> dict:
+def ground_differences(settings: GroundSettings = GroundSettings(), workers: Workers = 2) -> dict:
     """Ideal P_bar, per-seed running means and their RMS differences from the ideal [W] at each window."""
     ideal = ideal_density(settings)
     cases = map_cases(seed_case, [(s, settings) for s in settings.seeds], workers)
@@ -134,7 +134,7 @@ def ground_differences(settings: GroundSettings = GroundSettings(), workers: int
     return {"ideal": ideal, "cases": cases, "median": np.median(rms, axis=0), "rms": np.sqrt(np.mean(rms**2, axis=0))}
 
 
-def run_study(out: Path, settings: GroundSettings = GroundSettings(), workers: int = 2) -> list[Path]:
+def run_study(out: Path, settings: GroundSettings = GroundSettings(), workers: Workers = 2) -> list[Path]:
     """Write random_ground.csv, summary.json and random_ground.png into ``out``."""
     from railwear.plots.studies import plot_random_ground
 

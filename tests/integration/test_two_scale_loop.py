@@ -1,7 +1,6 @@
 """The two-scale loop end to end: round wheel, resume, CLI, bad configs."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -11,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railwear.evolution.driver import Driver, build_simulation, summary
+from railwear.evolution.driver import Driver, build_simulation
 from railwear.io.config import ConfigError, build_config, load_config
 from railwear.io.results import ResultsStore
 from railwear.models.disk import DiskParameters, steady_state

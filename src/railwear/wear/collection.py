@@ -140,7 +140,6 @@ class WearCollector:
 
     def collect(self, surface, state: DynamicState) -> CollectionResult:
         s = self.settings
-        n = surface.n_nodes
         level = float(np.mean(surface.values))
         y = self.model.rebase_state(state.y)
         first = not math.isfinite(state.surface_level)

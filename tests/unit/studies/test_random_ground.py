@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from railwear.models.disk import DiskParameters
-from railwear.studies.common import FixedWindow, StudyError, collect, trough_values
+from railwear.studies.common import FixedWindow, StudyError, collect
 from railwear.studies.random_ground import GroundSettings, ground_differences, lock_beat_times, rolled_per_revolution
 
 

@@ -1,6 +1,5 @@
 """Wear laws: energy balance, spreading over the patch width, remapping, USFD, Archard map."""
 
-import math
 
 import numpy as np
 import pytest

@@ -17,6 +17,7 @@ import tomllib
 
 import numpy as np
 
+from railwear.evolution.components import CarriedState
 from railwear.wear.collection import CollectionResult, DynamicState
 
 _COLLECTORS: dict[str, object] = {}  # worker-side cache: config hash -> LocalCollector
@@ -40,7 +41,7 @@ def remote_collect(config_toml: str, values: np.ndarray, state: DynamicState) ->
     return collector.collect(values)
 
 
-class DaskCollector:
+class DaskCollector(CarriedState):
     """SurfaceCollector whose collections run as tasks on one chosen Dask worker.
 
     client: a ``distributed.Client``; config_toml: the run config (``RunConfig.to_toml()``);
@@ -60,13 +61,6 @@ class DaskCollector:
         self.timeout = timeout
         self.calls = 0
         self.config_key = _config_key(config_toml)
-
-    @property
-    def state(self) -> DynamicState:
-        return self._state.copy()
-
-    def restore(self, state: DynamicState) -> None:
-        self._state = state.copy()
 
     def collect(self, values: np.ndarray) -> CollectionResult:
         from dask.base import tokenize

@@ -27,6 +27,7 @@ import numpy as np
 
 from railwear import __version__
 from railwear.distributed import file_exchange as fx
+from railwear.evolution.components import CarriedState
 from railwear.wear.collection import CollectionResult, DynamicState
 
 Logger = Callable[[str], None]
@@ -148,7 +149,7 @@ class ExchangeTiming:
     compute: list[float] = field(default_factory=list)
 
 
-class FileExchangeCollector:
+class FileExchangeCollector(CarriedState):
     """SurfaceCollector whose collections are made by a partner through an exchange directory.
 
     ``next_exchange`` is the number k of the next geometry file; a resumed driver sets it to
@@ -166,13 +167,6 @@ class FileExchangeCollector:
         self.max_poll = max_poll
         self.log = log
         self.timing = ExchangeTiming()
-
-    @property
-    def state(self) -> DynamicState:
-        return self._state.copy()
-
-    def restore(self, state: DynamicState) -> None:
-        self._state = state.copy()
 
     def collect(self, values: np.ndarray) -> CollectionResult:
         started = time.perf_counter()

@@ -30,7 +30,24 @@ class SurfaceCollector(Protocol):
     def restore(self, state: DynamicState) -> None: ...
 
 
-class LocalCollector:
+class CarriedState:
+    """The ``state``/``restore`` half of the SurfaceCollector protocol.
+
+    Collectors keep the fast-time state in ``self._state`` and set it from each result;
+    ``state`` hands out copies so a checkpoint cannot be changed behind the collector's back.
+    """
+
+    _state: DynamicState
+
+    @property
+    def state(self) -> DynamicState:
+        return self._state.copy()
+
+    def restore(self, state: DynamicState) -> None:
+        self._state = state.copy()
+
+
+class LocalCollector(CarriedState):
     """In-process collector: a WearCollector, the surface representation and the carried state."""
 
     def __init__(self, collector: WearCollector, surface_prototype, state: DynamicState):
@@ -43,13 +60,6 @@ class LocalCollector:
         result = self.collector.collect(surface, self._state)
         self._state = result.state.copy()
         return result
-
-    @property
-    def state(self) -> DynamicState:
-        return self._state.copy()
-
-    def restore(self, state: DynamicState) -> None:
-        self._state = state.copy()
 
 
 @dataclass(frozen=True)

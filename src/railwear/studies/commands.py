@@ -134,6 +134,12 @@ def high_speed(
     _run("high-speed", out, "high_speed", workers=workers)
 
 
+@study_app.command("lateral")
+def lateral(out: Optional[Path] = typer.Option(None, "--out", help=OUT_HELP)) -> None:
+    """Fig. 12 and 15: collection stages with lateral motion on the 2-D tread, axial wear vs damping."""
+    _run("lateral", out, "lateral")
+
+
 @study_app.command("curvature-flow")
 def curvature_flow(out: Optional[Path] = typer.Option(None, "--out", help=OUT_HELP)) -> None:
     """Fig. 1: curvature-driven flow F = -kappa with the outer schemes (see docs/curvature_flow.md)."""

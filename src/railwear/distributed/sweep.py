@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from railwear.io.config import ConfigError, RunConfig, build_config
+from railwear.io.config import ConfigError, RunConfig, build_config, read_toml
 
 SWEEP_FILE = "sweep.nc"
 CASES_FILE = "cases.json"
@@ -136,12 +136,7 @@ def build_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None)
         path = Path(head["base"])
         if not path.is_absolute() and base_dir is not None:
             path = base_dir / path
-        try:
-            base = tomllib.loads(path.read_text())
-        except OSError as exc:
-            raise SweepError(f"{source}: [sweep] base = {head['base']!r}: cannot read {path}: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SweepError(f"{source}: base config {path}: not valid TOML: {exc}") from None
+        base = read_toml(path, SweepError, f"the base config ({source}: [sweep] base = {head['base']!r})")
     base = _merge(base, data.get("base", {}))
     overrides: list[tuple[str, float, dict]] = []
     raw_cases = data.get("case", [])
@@ -178,12 +173,7 @@ def build_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None)
 
 def load_sweep(path: str | Path) -> SweepSpec:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise SweepError(f"cannot read sweep file {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, SweepError, "sweep file")
     return build_sweep(data, source=str(path), base_dir=path.parent)
 
 

@@ -170,18 +170,22 @@ def build_config(data: dict, source: str = "config") -> RunConfig:
         raise ConfigError("\n".join(messages)) from None
 
 
-def load_config(path: str | Path) -> RunConfig:
-    """Read and validate a TOML config file."""
+def read_toml(path: str | Path, error: type[Exception] = ConfigError, what: str = "config file") -> dict:
+    """Parse a TOML file; an unreadable file or bad TOML raises ``error`` naming the file."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+        raise error(f"cannot read {what} {path}: {exc.strerror}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return build_config(data, source=str(path))
+        raise error(f"{path}: not valid TOML: {exc}") from None
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read and validate a TOML config file."""
+    return build_config(read_toml(path), source=str(path))
 
 
 BENCHMARK_FINAL_TIME = 20.0  # slow time cap; the spec's benchmark runs until lift-off

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import logging
 import time
 from pathlib import Path
@@ -78,7 +80,7 @@ def cosim_driver(
 
     from railwear.distributed.file_exchange import CosimTimeout
     from railwear.distributed.transport import drive
-    from railwear.evolution.commands import _NullContext, _progress_bar
+    from railwear.evolution.commands import _progress_bar
     from railwear.evolution.driver import summary
     from railwear.io.config import ConfigError, build_config
     from railwear.io.results import ResultsStore
@@ -126,7 +128,7 @@ def cosim_driver(
 
         logging.getLogger("distributed").setLevel(logging.ERROR)
         try:
-            with progress if not quiet else _NullContext():
+            with progress if not quiet else contextlib.nullcontext():
                 outcome = drive_on_dask(config, scheduler, out_dir, worker=worker, resources=resources,
                                         resume=resume is not None, timeout=timeout,
                                         progress=None if quiet else update)
@@ -139,7 +141,7 @@ def cosim_driver(
             typer.echo(f"  {key:24s} {value}")
         return
     try:
-        with progress if not quiet else _NullContext():
+        with progress if not quiet else contextlib.nullcontext():
             outcome, collector = drive(config, exchange, out_dir, resume=resume is not None, timeout=timeout,
                                        records=records, progress=None if quiet else update)
     except (FileExistsError, FileNotFoundError) as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from typing import Optional
@@ -45,21 +46,13 @@ def _execute(config, out: Path, resume: bool, quiet: bool) -> dict:
     simulation = build_simulation(config)
     started = time.perf_counter()
     progress, update = _progress_bar(config.outer.final_time)
-    with progress if not quiet else _NullContext():
+    with progress if not quiet else contextlib.nullcontext():
         callback = None if quiet else update
         driver = Driver.resume(simulation, store, callback) if resume else Driver(simulation, store, callback)
         outcome = driver.run()
     figures = summary(outcome, wall_time=time.perf_counter() - started)
     store.write_summary(figures)
     return figures
-
-
-class _NullContext:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def run(

@@ -127,10 +127,6 @@ class RunOutcome:
     finished: bool
     wall_time: float
 
-    @property
-    def final_time(self) -> float:
-        return float(self.rows[-1]["slow_time"]) if self.rows else math.nan
-
 
 ProgressCallback = Callable[[int, float, int, float], None]
 

@@ -279,10 +279,10 @@ def integrate_chunk(
         if collect:
             if surface_kind == TREAD:
                 bin_step_energy_tread(energy_bins, surface_coefficients, angle0, rate0, angle1, rate1, energy,
-                                      power0, power1, h, stage_aux[0, AUX_LATERAL_POSITION],
+                                      power0, power1, stage_aux[0, AUX_LATERAL_POSITION],
                                       stage_aux[last, AUX_LATERAL_POSITION])
             else:
-                bin_step_energy(energy_bins, angle0, rate0, angle1, rate1, energy, power0, power1, h)
+                bin_step_energy(energy_bins, angle0, rate0, angle1, rate1, energy, power0, power1)
             energy_total += energy
         if min_normal < lowest_normal:
             lowest_normal = min_normal

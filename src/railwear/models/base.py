@@ -88,7 +88,3 @@ class DynamicalModel(ABC):
     @abstractmethod
     def forward_speed(self, y: np.ndarray) -> float:
         """Forward speed [m/s] in state y."""
-
-    @abstractmethod
-    def describe(self) -> dict:
-        """Name and parameters (with units) for result metadata."""

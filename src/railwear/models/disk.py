@@ -236,6 +236,3 @@ class DiskModel(DynamicalModel):
 
     def forward_speed(self, y: np.ndarray) -> float:
         return float(y[self._half])
-
-    def describe(self) -> dict:
-        return {"model": self.name, **self.parameters.model_dump()}

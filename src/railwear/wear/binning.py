@@ -65,12 +65,11 @@ def bin_index(angle, n_bins):
 
 
 @njit(cache=True)
-def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energy, power0, power1, h):
+def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energy, power0, power1):
     """Add the energy of one step [J] to the bins it passed (eq. 22-23).
 
     angle0/1 [rad] and angle_rate0/1 [rad/s] at the step's ends, energy [J] dissipated
-    in the step, power0/1 [W] at its ends, h [s] the step length (unused: the map is in
-    the angle, kept for the interface).
+    in the step, power0/1 [W] at its ends (the map is in the angle: no step length needed).
     """
     n_bins = energy_bins.shape[0]
     spacing = TWO_PI / n_bins
@@ -105,7 +104,7 @@ def bin_step_energy(energy_bins, angle0, angle_rate0, angle1, angle_rate1, energ
 
 @njit(cache=True)
 def bin_step_energy_tread(energy_bins, surface_coefficients, angle0, angle_rate0, angle1, angle_rate1, energy,
-                          power0, power1, h, lateral0, lateral1):
+                          power0, power1, lateral0, lateral1):
     """The 2-D map for a tread surface r(tau, y) (paper Fig. 12, 15).
 
     ``energy_bins`` is flat, row j (lateral node y_j) holding the angle bins. The step's
@@ -130,7 +129,7 @@ def bin_step_energy_tread(energy_bins, surface_coefficients, angle0, angle_rate0
             continue
         share = overlap / width
         bin_step_energy(energy_bins[j * n : (j + 1) * n], angle0, angle_rate0, angle1, angle_rate1,
-                        share * energy, share * power0, share * power1, h)
+                        share * energy, share * power0, share * power1)
 
 
 def bin_step_energy_reference(n_bins, angle_of, power_of, t0, t1, samples=200_000):

@@ -210,8 +210,9 @@ class WearCollector:
                 break
         window = t - window_start
         mean = surface.power_density(energy, window) if window > 0 else np.full(surface.values.shape, np.nan)
-        for index in (inner_kernel.D_MIN_NORMAL,):
-            diagnostics[index] = min(diagnostics[index], energy_diagnostics[index])
+        diagnostics[inner_kernel.D_MIN_NORMAL] = min(
+            diagnostics[inner_kernel.D_MIN_NORMAL], energy_diagnostics[inner_kernel.D_MIN_NORMAL]
+        )
         diagnostics[inner_kernel.D_MAX_NORMAL] = max(
             diagnostics[inner_kernel.D_MAX_NORMAL], energy_diagnostics[inner_kernel.D_MAX_NORMAL]
         )

@@ -14,7 +14,7 @@ SPACING = 2 * math.pi / N
 def test_a_step_inside_one_bin_lands_there():
     bins = np.zeros(N)
     centre = 10 * SPACING  # node 10
-    bin_step_energy(bins, centre - 0.2 * SPACING, 60.0, centre + 0.3 * SPACING, 60.0, 2.5, 1.0, 1.0, 1e-5)
+    bin_step_energy(bins, centre - 0.2 * SPACING, 60.0, centre + 0.3 * SPACING, 60.0, 2.5, 1.0, 1.0)
     assert bins[10] == 2.5 and bins.sum() == 2.5
 
 
@@ -25,7 +25,7 @@ def test_an_impulse_at_a_known_angle_lands_in_the_right_bin():
     expected = bin_index(impulse_angle, N)
     assert expected == round(1.0 / SPACING) % N
     # A short step (1/10 of a bin) around the impulse.
-    bin_step_energy(bins, impulse_angle - 0.05 * SPACING, 60.0, impulse_angle + 0.05 * SPACING, 60.0, 7.0, 0.0, 0.0, 1e-6)
+    bin_step_energy(bins, impulse_angle - 0.05 * SPACING, 60.0, impulse_angle + 0.05 * SPACING, 60.0, 7.0, 0.0, 0.0)
     assert np.flatnonzero(bins).tolist() == [expected]
     assert bins[expected] == pytest.approx(7.0, rel=1e-15)
 
@@ -37,7 +37,7 @@ def test_uniform_power_over_whole_revolutions_gives_uniform_density():
     target = 0.0123 + 2 * math.pi * 5
     while angle < target:
         step = min(h, (target - angle) / rate)
-        bin_step_energy(bins, angle, rate, angle + rate * step, rate, power * step, power, power, step)
+        bin_step_energy(bins, angle, rate, angle + rate * step, rate, power * step, power, power)
         angle += rate * step
         total_time += step
     density = N * bins / total_time  # P_bar = 2 pi E / (d T_sim)
@@ -60,7 +60,7 @@ def _curved_step_error(h):
         return p0 * t + 0.5 * p_slope * t**2
 
     bins = np.zeros(N)
-    bin_step_energy(bins, angle(0), a_rate, angle(h), a_rate + a_acc * h, work(h), p0, p0 + p_slope * h, h)
+    bin_step_energy(bins, angle(0), a_rate, angle(h), a_rate + a_acc * h, work(h), p0, p0 + p_slope * h)
     exact = np.zeros(N)
     times = [0.0]
     first, last = math.floor(angle(0) / SPACING + 0.5), math.floor(angle(h) / SPACING + 0.5)
@@ -90,7 +90,7 @@ def test_slow_reference_quadrature_agrees():
     # The slow, obvious reference (fine midpoint quadrature) on a constant-rate step.
     h = 1e-3
     bins = np.zeros(N)
-    bin_step_energy(bins, 0.2, 60.0, 0.2 + 60.0 * h, 60.0, 19.0 * h, 19.0, 19.0, h)
+    bin_step_energy(bins, 0.2, 60.0, 0.2 + 60.0 * h, 60.0, 19.0 * h, 19.0, 19.0)
     reference = bin_step_energy_reference(N, lambda t: 0.2 + 60.0 * t, lambda t: 19.0 + 0 * t, 0.0, h)
     # Midpoint samples of 5e-9 s misplace at most half a sample (5e-8 J) per boundary.
     np.testing.assert_allclose(bins, reference, atol=1e-7)
@@ -100,7 +100,7 @@ def test_wrap_around_two_pi():
     bins = np.zeros(N)
     start = 2 * math.pi - 0.3 * SPACING
     h = SPACING / 60.0
-    bin_step_energy(bins, start, 60.0, start + SPACING, 60.0, 1.0, 1.0 / h, 1.0 / h, h)
+    bin_step_energy(bins, start, 60.0, start + SPACING, 60.0, 1.0, 1.0 / h, 1.0 / h)
     # From -0.3 d to +0.7 d around node 0 at constant rate and power: bin 0 spans
     # [-d/2, d/2), so it gets 0.8 of the energy and bin 1 the remaining 0.2.
     assert bins[0] == pytest.approx(0.8, rel=1e-12)

@@ -42,23 +42,13 @@ def reference_rows():
 
 
 @pytest.fixture
-def processes():
-    """Start subprocesses through this; every one still alive is killed at teardown."""
-    started: list[subprocess.Popen] = []
+def processes(start_process):
+    """start(*railwear_args, stderr_path=...): a ``railwear`` subprocess, killed at teardown."""
 
     def start(*args: str, stderr_path: Path) -> subprocess.Popen:
-        handle = open(stderr_path, "w")
-        proc = subprocess.Popen([sys.executable, "-m", "railwear.cli", *args], stdout=subprocess.DEVNULL,
-                                stderr=handle, start_new_session=True)
-        handle.close()
-        started.append(proc)
-        return proc
+        return start_process([sys.executable, "-m", "railwear.cli", *args], stderr_path)
 
-    yield start
-    for proc in started:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=30)
+    return start
 
 
 def _wait_until(predicate, what: str, timeout: float = WAIT) -> None:

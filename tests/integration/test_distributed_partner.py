@@ -14,9 +14,6 @@ collectors, not to round-off. Tolerances and why:
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import sys
 from pathlib import Path
 
@@ -36,23 +33,6 @@ CASE = {
 }
 
 
-@pytest.fixture
-def processes():
-    started: list[subprocess.Popen] = []
-
-    def start(command: list[str], log: Path) -> subprocess.Popen:
-        with open(log, "w") as handle:
-            proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=handle, start_new_session=True)
-        started.append(proc)
-        return proc
-
-    yield start
-    for proc in started:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=30)
-
-
 def test_partner_imports_only_the_standard_library_numpy_and_scipy():
     import ast
 
@@ -66,14 +46,14 @@ def test_partner_imports_only_the_standard_library_numpy_and_scipy():
     assert modules - set(sys.stdlib_module_names) == {"numpy", "scipy"}
 
 
-def test_reference_partner_drives_a_run_to_the_same_result(tmp_path, processes):
+def test_reference_partner_drives_a_run_to_the_same_result(tmp_path, start_process):
     config = build_config(CASE)
     reference = Driver(build_simulation(config)).run().rows
     (tmp_path / "case.toml").write_text(config.to_toml())
     exchange, out = tmp_path / "exchange", tmp_path / "run"
-    partner = processes([sys.executable, "-I", str(PARTNER), "--exchange", str(exchange), "--idle-timeout", "300"],
+    partner = start_process([sys.executable, "-I", str(PARTNER), "--exchange", str(exchange), "--idle-timeout", "300"],
                         tmp_path / "partner.log")
-    driver = processes([sys.executable, "-m", "railwear.cli", "cosim", "driver", "--exchange", str(exchange),
+    driver = start_process([sys.executable, "-m", "railwear.cli", "cosim", "driver", "--exchange", str(exchange),
                         str(tmp_path / "case.toml"), "--out", str(out), "--quiet", "--timeout", "120"],
                        tmp_path / "driver.log")
     assert driver.wait(timeout=300) == 0, (tmp_path / "driver.log").read_text()

@@ -226,8 +226,12 @@ def initial_state(config) -> ProfilePairState:
     p = config.profiles
     settings = WearUpdateSettings(smoothing_length=config.wear.smoothing_length, node_spacing=config.wear.node_spacing)
     if p.kind == "files":
-        return pair_state_from_sources(str(config.resolve(p.wheel_file)), str(config.resolve(p.rail_file)),
-                                       settings=settings, columns=p.column_options())
+        from railwear.io.profile_formats import read_profile
+
+        path = config.resolve(p.wheel_file)
+        wheel = p.placed_wheel(read_profile(path, kind="wheel", columns=p.column_options()), str(path))
+        return pair_state_from_sources(wheel, str(config.resolve(p.rail_file)), settings=settings,
+                                       columns=p.column_options())
     return pair_state_from_sources(p.wheel, p.rail, settings=settings)
 
 
@@ -253,16 +257,27 @@ def _nearly_mirror_symmetric(state, options, exact) -> bool:
     return True
 
 
+def _profile_names(config) -> dict:
+    """How messages name the four profiles: their files (worn by the run), or S1002 / UIC60."""
+    p = config.profiles
+    if p.kind == "files":
+        return p.profile_names(str(config.resolve(p.wheel_file)), str(config.resolve(p.rail_file)))
+    return p.profile_names(p.wheel, p.rail)
+
+
 def contact_tables(state: ProfilePairState, config) -> tuple[xr.Dataset, np.ndarray, float]:
     """Contact tables of the state (mirror-symmetric for a symmetric pair), packed for the
     wheelset kernel, and the wall time they took [s]."""
     from railwear.geometry.tables import pack_contact_tables
     from railwear.geometry.wear_geometry import contact_geometry, is_mirror_symmetric, mirror_table
+    from railwear.geometry.wheelset import check_contacts_inside
 
     o = geometry_options(config)
     t0 = time.perf_counter()
     geometry = contact_geometry(state, o)
     table = geometry.table(o.shifts())
+    check_contacts_inside(geometry, table, _profile_names(config),
+                          remedy="give a longer profile or a smaller [profiles] shift_limit")
     if _nearly_mirror_symmetric(state, o, is_mirror_symmetric):
         table = mirror_table(table)
     packed = pack_contact_tables(table, geometry, youngs_modulus=config.normal.youngs_modulus,

@@ -21,8 +21,8 @@ import numpy as np
 import typer
 
 from railwear.analysis.conicity import ConicityError, equivalent_conicity, harmonic_conicity
-from railwear.geometry.wheelset import (DEFAULT_FLANGE_BACK_Y, GeometryError, WheelsetGeometry, default_shifts,
-                                        find_jumps, flange_contact_onset)
+from railwear.geometry.wheelset import (DEFAULT_FLANGE_BACK_Y, GeometryError, WheelsetGeometry, check_contacts_inside,
+                                        default_shifts, find_jumps, flange_contact_onset)
 from railwear.profiles import Profile, ProfileError, s1002, uic60
 
 __all__ = ["register", "load_profile", "parse_inclination", "parse_shifts", "CommandError"]
@@ -144,35 +144,6 @@ def _check_wheel(profile: Profile, spec: str, fby_mm: float | None, option: str,
     return fby
 
 
-def _check_contacts_inside(geo: WheelsetGeometry, tb, names: dict) -> None:
-    """Refuse a table whose contact point sits on the end of a sampled profile: the profile
-    does not cover the contact region there and the values would be pinned to its end."""
-    y = tb["y"].values
-    for side_name, side in (("left", geo.left), ("right", geo.right)):
-        sign = 1.0 if side_name == "right" else -1.0
-        u = tb["wheel_contact"].sel(side=side_name).values
-        u_lo, u_hi = side.u0, side.u0 + side.hu * (side.zw.size - 1)
-        v = sign * tb["track_y"].sel(side=side_name).values
-        v_lo, v_hi = side.y0r, side.y0r + side.hr * (side.zr.size - 1)
-        for label, val, lo, hi, step, file_y in (
-            ("wheel", u, u_lo, u_hi, side.hu, u),
-            ("rail", v, v_lo, v_hi, side.hr, tb["rail_contact"].sel(side=side_name).values),
-        ):
-            where = names[f"{label}_{side_name}"]
-            missing = ~np.isfinite(val)
-            if missing.any():
-                i = int(np.argmax(missing))
-                raise CommandError(f"{where}: no contact point found for the {side_name} {label} at shift "
-                                   f"y = {y[i] * 1e3:+.3f} mm: do the profiles overlap laterally?")
-            at_end = (val <= lo + 1.5 * step) | (val >= hi - 1.5 * step)
-            if at_end.any():
-                i = int(np.argmax(at_end))
-                raise CommandError(
-                    f"{where}: at shift y = {y[i] * 1e3:+.3f} mm the {side_name} {label}'s contact point lies on the "
-                    f"end of the profile (y = {file_y[i] * 1e3:.3f} mm in the file): the profile does not cover the "
-                    f"contact region there; give a longer profile or a smaller --shift range")
-
-
 def _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, radius_right, inclination,
               flange_back_y=None, csv_options=None, wheel_option="--wheel",
               fby_option="--wheel-flange-back-y") -> tuple[WheelsetGeometry, dict]:
@@ -208,7 +179,10 @@ def _table(geo: WheelsetGeometry, names: dict, shifts=None, yaw: float = 0.0):
         tb = geo.table(shifts, yaw=yaw)
     except GeometryError as err:
         raise CommandError(str(err)) from None
-    _check_contacts_inside(geo, tb, names)
+    try:
+        check_contacts_inside(geo, tb, names, remedy="give a longer profile or a smaller --shift range")
+    except GeometryError as err:
+        raise CommandError(str(err)) from None
     return tb
 
 

@@ -369,6 +369,39 @@ class WheelsetGeometry:
         return u, d - np.nanmin(d)
 
 
+def check_contacts_inside(geometry: WheelsetGeometry, table: xr.Dataset, names: dict, remedy: str) -> None:
+    """Raise :class:`GeometryError` if a contact point of ``table`` (from ``geometry``) is missing
+    or lies on the first or last sample of a wheel or rail profile: the profile does not cover
+    the contact region at that shift, and the table's values there would be pinned to its end.
+    ``names``: how to name each profile in the message (keys ``wheel_left``, ``wheel_right``,
+    ``rail_left``, ``rail_right``, e.g. the file and its option); ``remedy``: what the user can
+    change (e.g. "give a longer profile or a smaller --shift range")."""
+    y = table["y"].values
+    for side_name, side in (("left", geometry.left), ("right", geometry.right)):
+        sign = 1.0 if side_name == "right" else -1.0
+        u = table["wheel_contact"].sel(side=side_name).values
+        u_lo, u_hi = side.u0, side.u0 + side.hu * (side.zw.size - 1)
+        v = sign * table["track_y"].sel(side=side_name).values
+        v_lo, v_hi = side.y0r, side.y0r + side.hr * (side.zr.size - 1)
+        for label, val, lo, hi, step, profile_y in (
+            ("wheel", u, u_lo, u_hi, side.hu, u),
+            ("rail", v, v_lo, v_hi, side.hr, table["rail_contact"].sel(side=side_name).values),
+        ):
+            where = names[f"{label}_{side_name}"]
+            missing = ~np.isfinite(val)
+            if missing.any():
+                i = int(np.argmax(missing))
+                raise GeometryError(f"{where}: no contact point found for the {side_name} {label} at shift "
+                                    f"y = {y[i] * 1e3:+.3f} mm: do the profiles overlap laterally?")
+            at_end = (val <= lo + 1.5 * step) | (val >= hi - 1.5 * step)
+            if at_end.any():
+                i = int(np.argmax(at_end))
+                raise GeometryError(
+                    f"{where}: at shift y = {y[i] * 1e3:+.3f} mm the {side_name} {label}'s contact point lies on the "
+                    f"end of the profile (y = {profile_y[i] * 1e3:.3f} mm on the profile): the profile does not cover "
+                    f"the contact region there; {remedy}")
+
+
 @dataclass(frozen=True)
 class Jump:
     """A jump of the contact point between two neighbouring shifts."""

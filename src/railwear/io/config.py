@@ -212,7 +212,8 @@ def validation_error(exc, source: str, model=None) -> "ConfigError":
     return ConfigError("; ".join(messages))
 
 
-_BOUNDS = {"less_than": lambda v, c: v < c["lt"], "less_than_equal": lambda v, c: v <= c["le"]}
+_BOUNDS = {"less_than": lambda v, c: v < c["lt"], "less_than_equal": lambda v, c: v <= c["le"],
+           "greater_than": lambda v, c: v > c["gt"], "greater_than_equal": lambda v, c: v >= c["ge"]}
 
 
 def _field_description(model, loc) -> str:
@@ -238,8 +239,9 @@ _UNIT_SLIPS = {"[m]": ("mm", "m", 1000.0), "[m/s]": ("km/h", "m/s", 3.6)}
 
 
 def _unit_slip(model, error: dict) -> tuple[str, str, float] | None:
-    """(typed unit, SI unit, factor) when a value above its field's upper bound would be inside
-    it in the SI unit of the field's description, else None."""
+    """(typed unit, SI unit, factor) when a value beyond one of its field's bounds would be
+    inside it in the SI unit of the field's description (160 km/h for 44.4 m/s; -70 mm for
+    -0.070 m), else None."""
     check = _BOUNDS.get(error["type"])
     value = error.get("input")
     if check is None or isinstance(value, bool) or not isinstance(value, (int, float)):

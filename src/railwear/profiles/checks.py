@@ -25,6 +25,9 @@ railwear's convention (y to the field side, flange / gauge face at -y, z downwar
   the taping line (flange back + 70 mm, EN 13715) lies on the profile, with z within 5 mm of
   0 there (z = 0 is the nominal radius); flange height Sh 15..45 mm and thickness Sd 15..40 mm
   (EN 15313 definitions, :mod:`railwear.profiles.measures`; S1002 new: 28.0 and 32.5 mm).
+  :func:`placed_wheel` checks a wheel read from a config's file this way and moves it into
+  EN 13715's lateral frame (flange back at -70 mm, taping line at y = 0), where the contact
+  geometry and the reprofiling measures expect it.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ import numpy as np
 
 from .profile import Profile, ProfileError
 
-__all__ = ["MAX_POINTS", "check_points", "check_shape", "check_wheel_placement", "SIZE_LIMITS"]
+__all__ = ["MAX_POINTS", "check_points", "check_shape", "check_wheel_placement", "placed_wheel", "SIZE_LIMITS"]
 
 MAX_POINTS = 50_000
 # kind -> (lateral extent [m], vertical extent [m])
@@ -185,3 +188,25 @@ def check_wheel_placement(profile: Profile, flange_back_y: float, where: str | N
     if not 0.015 <= sd <= 0.040:
         raise ProfileError(f"{where}: flange thickness {_mm(sd)} with {option} = {_mm(flange_back_y)}; allowed are "
                            "15..40 mm (S1002 new: 32.5 mm): is the flange back position right?")
+
+
+def placed_wheel(profile: Profile, flange_back_y: float | None = None, where: str | None = None,
+                 key: str = "flange_back_y") -> Profile:
+    """The wheel ``profile`` moved laterally into EN 13715's frame: flange back face at -70 mm,
+    taping line at y = 0 (``Profile.flange_back_y`` = -0.070 m), as S1002 and as the contact
+    geometry and the reprofiling measures (:mod:`railwear.profiles.measures`, taping line at
+    y = 0) take a wheel.
+
+    ``flange_back_y`` [m]: the flange back position in the profile's own (file) coordinates;
+    None takes the profile's own ``flange_back_y``, else EN 13715's -70 mm. The placement is
+    checked first (:func:`check_wheel_placement`): a file whose origin is elsewhere (e.g. at
+    the flange back) raises :class:`ProfileError` naming ``where`` and ``key`` instead of
+    giving a wheel 70 mm off its rail."""
+    given = flange_back_y is not None
+    own = profile.flange_back_y
+    fby = float(flange_back_y) if given else (own if own is not None else -TAPING_LINE_FROM_FLANGE_BACK)
+    label = key if given else f"{key} (not given: {'its own' if own is not None else 'default'})"
+    check_wheel_placement(profile, fby, where=where, option=label)
+    shift = -TAPING_LINE_FROM_FLANGE_BACK - fby
+    moved = profile.shifted(shift, 0.0) if shift != 0.0 else profile
+    return moved if moved.flange_back_y == -TAPING_LINE_FROM_FLANGE_BACK else moved.with_flange_back_y(-TAPING_LINE_FROM_FLANGE_BACK)

@@ -203,6 +203,10 @@ class Profile:
     def with_smoothing(self, smoothing: float) -> "Profile":
         return self._replace(self.y, self.z, smoothing=smoothing)
 
+    def with_flange_back_y(self, flange_back_y: float | None) -> "Profile":
+        """The same points with the flange back position [m] (wheels) set."""
+        return self._replace(self.y, self.z, flange_back_y=flange_back_y)
+
     # ----------------------------------------------------------------- evaluation on the curve
     @property
     def length(self) -> float:

@@ -82,11 +82,37 @@ class ProfilesSection(_Section):
     csv_unit: Literal["mm", "m", "um", "in"] = Field("mm", description="files: length unit of CSV (column) profile files")
     csv_mirror: bool = Field(False, description="files: CSV profiles have their flange / gauge face at +y (mirror them)")
     csv_z_up: bool = Field(False, description="files: CSV profiles have z upward (railwear's is downward)")
+    wheel_flange_back_y: float | None = Field(
+        None, ge=-0.3, le=0.3,
+        description="files: flange back position in the wheel file's lateral coordinate (default EN 13715's -0.070, "
+                    "taping line at y = 0); the wheel is moved so that its taping line is at y = 0 [m]")
     inclination: float = Field(0.025, ge=0, le=0.1, description="rail inclination as a ratio (1:40 = 0.025)")
     gauge: float = Field(1.435, gt=1.0, lt=1.8, description="track gauge [m]")
     flange_back: float = Field(1.360, gt=1.0, lt=1.8, description="flange back spacing [m]")
     shift_limit: float = Field(0.012, gt=0, le=0.03, description="contact tables over -limit..limit [m]")
     shift_step: float = Field(1e-4, gt=1e-6, le=1e-3, description="contact table step [m]")
+
+    def placed_wheel(self, profile, where: str):
+        """The wheel read from ``wheel_file`` (at ``where``), checked and moved into EN 13715's
+        frame by :func:`railwear.profiles.checks.placed_wheel` with ``wheel_flange_back_y``."""
+        from railwear.profiles.checks import placed_wheel
+        from railwear.profiles.profile import ProfileError
+
+        key = "[profiles] wheel_flange_back_y"
+        try:
+            return placed_wheel(profile, self.wheel_flange_back_y, where=where, key=key)
+        except ProfileError as exc:
+            raise ProfileError(f"{exc} ({key} is in m)") from None
+
+    @staticmethod
+    def profile_names(wheel: str, rail: str) -> dict:
+        """How messages name the four profiles of a pair from ``wheel`` and ``rail`` (files, or
+        the standard names) (:func:`railwear.geometry.wheelset.check_contacts_inside`)."""
+        names = {}
+        for body, source in (("wheel", wheel), ("rail", rail)):
+            label = f"[profiles] {body}_file {source}" if source not in ("S1002", "UIC60") else f"[profiles] {body} {source}"
+            names[f"{body}_left"] = names[f"{body}_right"] = label
+        return names
 
     def column_options(self) -> dict:
         """The CSV settings as :func:`railwear.io.profile_formats.read_profile` ``columns``."""

@@ -21,7 +21,8 @@ def _profiles(model):
         else:
             from railwear.io.profile_formats import read_profile
 
-            wheel = read_profile(model.config.resolve(p.wheel_file), kind="wheel", columns=p.column_options())
+            path = model.config.resolve(p.wheel_file)
+            wheel = p.placed_wheel(read_profile(path, kind="wheel", columns=p.column_options()), str(path))
             rail = read_profile(model.config.resolve(p.rail_file), kind="rail", columns=p.column_options())
     except Exception:  # figures must not fail a finished simulation
         return None

@@ -7,7 +7,7 @@ import pytest
 
 from railwear.io.profile_formats import read_profile
 from railwear.profiles import Profile, ProfileError, s1002, uic60
-from railwear.profiles.checks import check_points, check_shape, check_wheel_placement
+from railwear.profiles.checks import check_points, check_shape, check_wheel_placement, placed_wheel
 
 REAL = Path(__file__).parents[2] / "data" / "profiles"
 
@@ -77,6 +77,44 @@ def test_wheel_placement(worn):
         check_wheel_placement(worn, 0.030)
     with pytest.raises(ProfileError, match="taping line at y = 70 mm"):
         check_wheel_placement(s1002(step_mm=0.5), 0.0)
+
+
+KEY = "[profiles] wheel_flange_back_y"
+
+
+def test_placed_wheel_moves_a_file_into_the_en13715_frame(worn):
+    """The worn wheel's file has its origin at the flange back: placed with flange_back_y = 0 it
+    moves by -70 mm (taping line at y = 0, flange back at -70 mm) and keeps its shape, so its
+    EN 15313 measures in the new frame equal those measured in the file's own frame (taping
+    line at 70 mm, flange back at 0). Tolerances: the points move by one float addition
+    (round-off ~1e-17 m, 1e-15 allowed); the measures come from a spline refitted on the moved
+    points, whose chord-length parameter is the same up to round-off (1e-9 m allowed)."""
+    from railwear.profiles import flange_height, flange_thickness, qr_dimension
+
+    placed = placed_wheel(worn, 0.0, where="worn.prw", key=KEY)
+    assert placed.flange_back_y == -0.070
+    np.testing.assert_allclose(placed.y, worn.y - 0.070, rtol=0.0, atol=1e-15)
+    np.testing.assert_array_equal(placed.z, worn.z)
+    assert flange_thickness(placed) == pytest.approx(flange_thickness(worn, 0.070, flange_back_y=0.0), abs=1e-9)
+    assert flange_height(placed) == pytest.approx(flange_height(worn, 0.070), abs=1e-9)
+    assert qr_dimension(placed) == pytest.approx(qr_dimension(worn, 0.070), abs=1e-9)
+    # S1002 with its origin moved to the flange back comes back to S1002 (Sd 32.5 mm)
+    s = s1002(step_mm=0.5)
+    back = placed_wheel(s.shifted(0.070).with_flange_back_y(None), 0.0, key=KEY)
+    np.testing.assert_allclose(back.y, s.y, rtol=0.0, atol=1e-15)
+    assert flange_thickness(back) == pytest.approx(flange_thickness(s), abs=1e-9)
+    assert flange_thickness(s) * 1e3 == pytest.approx(32.5, abs=0.01)
+    assert placed_wheel(s) is s  # already in the frame, its own -70 mm
+
+
+def test_placed_wheel_refuses_a_file_whose_origin_is_elsewhere(worn):
+    """Without the key the worn wheel (y = 3.9..143 mm) would sit 70 mm off its rail: refused,
+    naming the file, the key and what was assumed; a wrong key value is named too."""
+    with pytest.raises(ProfileError, match=r"^worn.prw: \[profiles\] wheel_flange_back_y \(not given: default\) = -70 mm "
+                                           r"puts the taping line at y = 0 mm, but the profile spans y = 3.93414 mm"):
+        placed_wheel(worn, None, where="worn.prw", key=KEY)
+    with pytest.raises(ProfileError, match=r"flange thickness 0.895223 mm with \[profiles\] wheel_flange_back_y = 30 mm"):
+        placed_wheel(worn, 0.030, where="worn.prw", key=KEY)
 
 
 def test_flange_measures_of_the_worn_wheel_are_in_range(worn):

@@ -209,4 +209,6 @@ def placed_wheel(profile: Profile, flange_back_y: float | None = None, where: st
     check_wheel_placement(profile, fby, where=where, option=label)
     shift = -TAPING_LINE_FROM_FLANGE_BACK - fby
     moved = profile.shifted(shift, 0.0) if shift != 0.0 else profile
-    return moved if moved.flange_back_y == -TAPING_LINE_FROM_FLANGE_BACK else moved.with_flange_back_y(-TAPING_LINE_FROM_FLANGE_BACK)
+    if moved.flange_back_y != -TAPING_LINE_FROM_FLANGE_BACK:  # None, or -0.070 up to round-off after the shift
+        moved = moved.with_flange_back_y(-TAPING_LINE_FROM_FLANGE_BACK)
+    return moved

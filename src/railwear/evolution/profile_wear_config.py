@@ -94,6 +94,16 @@ class ProfileWearConfig(ConfigFile):
             raise ValueError("profiles.kind 'files' needs profiles.wheel_file and profiles.rail_file")
         return self
 
+    @model_validator(mode="after")
+    def _case_loads_carry_the_wheelset(self):
+        # a case's axle_load replaces [wheelset] axle_load without its check (model_copy does not validate)
+        weight = self.wheelset.mass * 9.81
+        for i, case in enumerate(self.simulation_set.cases):
+            if case.axle_load is not None and case.axle_load < weight:
+                raise ValueError(f"simulation_set.cases.{i}.axle_load ({case.axle_load} N, case {case.name!r}) must be "
+                                 f"at least the wheelset's weight m g = {weight:.6g} N")
+        return self
+
 
 def build_profile_wear_config(data: dict, source: str = "config", base_directory: str | Path = "") -> ProfileWearConfig:
     """Validate a nested dict; raise ConfigError naming the source, key, value and what is allowed."""

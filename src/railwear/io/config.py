@@ -199,58 +199,70 @@ def validation_error(exc, source: str, model=None) -> "ConfigError":
     """One ConfigError (one line) for a pydantic ValidationError of a config from ``source``:
     each problem names the key, the value and what is allowed; several are joined by '; '.
     With the config class ``model``, a length [m] out of its bounds that would be inside them
-    in mm is said to look like mm (the commonest slip with profile data), and a speed [m/s] that
-    would be inside them in km/h to look like km/h."""
+    in mm is said to look like mm (the commonest slip with profile data), a speed [m/s] that
+    would be inside them in km/h to look like km/h, and likewise a mass [kg] in t, a force [N]
+    in kN or t, a modulus [Pa] in GPa or MPa (:data:`_UNIT_SLIPS`)."""
     messages = []
     for error in exc.errors():
         text = _describe(error, source)
-        slip = _unit_slip(model, error) if model is not None else None
-        if slip is not None:
-            typed, unit, factor = slip
-            text += f" (it looks like {typed}: the unit is {unit}, e.g. {error['input'] / factor:.4g})"
+        slips = _unit_slips(model, error) if model is not None else []
+        if slips:
+            unit = slips[0][1]
+            typed = " or ".join(s[0] for s in slips)
+            examples = " or ".join(f"{error['input'] / s[2]:.4g}" + (f" ({s[0]})" if len(slips) > 1 else "")
+                                   for s in slips)
+            text += f" (it looks like {typed}: the unit is {unit}, e.g. {examples})"
         messages.append(text)
     return ConfigError("; ".join(messages))
 
 
-_BOUNDS = {"less_than": lambda v, c: v < c["lt"], "less_than_equal": lambda v, c: v <= c["le"],
-           "greater_than": lambda v, c: v > c["gt"], "greater_than_equal": lambda v, c: v >= c["ge"]}
-
-
-def _field_description(model, loc) -> str:
-    """The description of the field at ``loc`` (section, key, list index ...), or ''."""
-    cls = model
-    description = ""
+def _field_info(model, loc):
+    """The pydantic FieldInfo of the field at ``loc`` (section, key, list index ...), or None."""
+    cls, info = model, None
     for part in loc:
         if isinstance(part, int):
             continue
         fields = getattr(cls, "model_fields", None)
         if not fields or part not in fields:
-            return ""
+            return None
         info = fields[part]
-        description = info.description or ""
-        annotation = info.annotation
-        args = getattr(annotation, "__args__", ()) or ()
-        cls = next((a for a in (annotation, *args) if hasattr(a, "model_fields")), None)
-    return description
+        args = getattr(info.annotation, "__args__", ()) or ()
+        cls = next((a for a in (info.annotation, *args) if hasattr(a, "model_fields")), None)
+    return info
 
 
-# unit in a field's description -> (what was typed instead, the unit, typed value / SI value)
-_UNIT_SLIPS = {"[m]": ("mm", "m", 1000.0), "[m/s]": ("km/h", "m/s", 3.6)}
+def _within_bounds(value: float, info) -> bool:
+    """True if ``value`` meets every numeric bound (gt, ge, lt, le) of the field ``info``."""
+    for bound in info.metadata:
+        for name, ok in (("gt", lambda v, b: v > b), ("ge", lambda v, b: v >= b),
+                         ("lt", lambda v, b: v < b), ("le", lambda v, b: v <= b)):
+            limit = getattr(bound, name, None)
+            if limit is not None and not ok(value, limit):
+                return False
+    return True
 
 
-def _unit_slip(model, error: dict) -> tuple[str, str, float] | None:
-    """(typed unit, SI unit, factor) when a value beyond one of its field's bounds would be
-    inside it in the SI unit of the field's description (160 km/h for 44.4 m/s; -70 mm for
-    -0.070 m), else None."""
-    check = _BOUNDS.get(error["type"])
+_BOUND_ERRORS = ("less_than", "less_than_equal", "greater_than", "greater_than_equal")
+
+
+# unit in a field's description -> the slips: (what was typed instead, the unit, typed value / SI value)
+_UNIT_SLIPS = {"[m]": [("mm", "m", 1000.0)], "[m/s]": [("km/h", "m/s", 3.6)], "[kg]": [("t", "kg", 1e-3)],
+               "[N]": [("kN", "N", 1e-3), ("t", "N", 1.0 / 9806.65)], "[Pa]": [("GPa", "Pa", 1e-9), ("MPa", "Pa", 1e-6)]}
+
+
+def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
+    """The (typed unit, SI unit, factor) under which a value beyond its field's bounds would
+    meet them in the SI unit of the field's description (160 km/h for 44.4 m/s; -70 mm for
+    -0.070 m; 110 kN for 1.1e5 N, 22.5 kN or t for 2.25e4 or 2.21e5 N; 210 GPa for 2.1e11 Pa)."""
     value = error.get("input")
-    if check is None or isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    description = _field_description(model, error["loc"]).rstrip()
-    for suffix, slip in _UNIT_SLIPS.items():
-        if description.endswith(suffix) and check(value / slip[2], error.get("ctx", {})):
-            return slip
-    return None
+    if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return []
+    info = _field_info(model, error["loc"])
+    description = (info.description or "").rstrip() if info is not None else ""
+    for suffix, slips in _UNIT_SLIPS.items():
+        if description.endswith(suffix):
+            return [s for s in slips if _within_bounds(value / s[2], info)]
+    return []
 
 
 def _describe(error: dict, source: str) -> str:

@@ -57,7 +57,7 @@ class CaseSpec(_Section):
                               "(curvature and cant ramp up linearly from the tangent over it) [m]")
     speed: float = Field(..., gt=0.0, le=100.0, description="forward speed [m/s]")
     friction: float | None = Field(None, gt=0.0, le=1.0, description="friction coefficient [-] (default: creep.friction)")
-    axle_load: float | None = Field(None, gt=0.0, description="axle load [N] (default: wheelset.axle_load)")
+    axle_load: float | None = Field(None, ge=1.0e4, le=6.0e5, description="axle load (default: wheelset.axle_load; 1e4..6e5 N) [N]")
     irregularity: Literal["none", "ore-low", "ore-high"] = "none"
     irregularity_seed: int = Field(0, ge=0)
     irregularity_scale: float = Field(1.0, ge=0.0)

@@ -33,7 +33,7 @@ class WheelsetSection(_Section):
     """[wheelset]: rigid wheelset and primary suspension (defaults: a passenger-coach
     wheelset in a bogie, see configs/wheelset_s1002_uic60.toml for the sources)."""
 
-    mass: float = Field(1568.0, gt=0, description="m, wheelset mass [kg]")
+    mass: float = Field(1568.0, ge=100.0, le=1.0e4, description="m, wheelset mass (100..10,000 kg) [kg]")
     yaw_inertia: float = Field(656.0, gt=0, description="I_z, yaw moment of inertia [kg m^2]")
     spin_inertia: float = Field(168.0, gt=0, description="I_y, moment of inertia about the axle [kg m^2]")
     contact_half_distance: float = Field(0.75, gt=0.3, lt=1.2, description="b, half distance between the contact points [m]")
@@ -45,7 +45,8 @@ class WheelsetSection(_Section):
     suspension_half_spacing: float = Field(1.0, gt=0, description="d, half lateral spacing of the axle-box springs [m]")
     yaw_stiffness: float | None = Field(None, ge=0, description="k_psi [N m/rad]; default 2 k_x d^2")
     yaw_damping: float | None = Field(None, ge=0, description="c_psi [N m s/rad]; default 2 c_x d^2")
-    axle_load: float = Field(1.4e5, gt=0, description="W, vertical load of the wheelset on the rails incl. its weight [N]")
+    axle_load: float = Field(1.4e5, ge=1.0e4, le=6.0e5,
+                             description="W, vertical load of the wheelset on the rails incl. its weight (1e4..6e5 N: 1-60 t) [N]")
     bogie_semi_wheelbase: float = Field(0.0, ge=0, le=5.0,
                                         description="a, wheelset ahead of the bogie centre [m]; the frame yaws by -a/R in curves (0: radial frame)")
     spin_dof: bool = Field(False, description="add the spin-rate perturbation about the axle as a degree of freedom")
@@ -133,7 +134,7 @@ class NormalSection(_Section):
     two_point_gap: float = Field(1e-4, gt=0, le=0.01,
                                  description="g_ref: a second contact point within this vertical gap shares the wheel load [m]")
     creep_iterations: int = Field(1, ge=0, le=5, description="passes including the creep forces in the vertical/roll balance")
-    youngs_modulus: float = Field(2.1e11, gt=0, description="E of wheel and rail [Pa]")
+    youngs_modulus: float = Field(2.1e11, ge=1.0e10, le=1.0e12, description="E of wheel and rail (1e10..1e12 Pa; steel 2.1e11) [Pa]")
     poisson: float = Field(0.28, ge=0, le=0.5, description="Poisson's ratio [-]")
 
 

@@ -95,6 +95,36 @@ def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, valu
     assert "\n" not in text and f"'simulation_set.cases.{index}.{key}'" in text and hint in text
 
 
+@pytest.mark.parametrize("section, key, value, hint", [
+    ("wheelset", "axle_load", 110.0, "looks like kN: the unit is N, e.g. 1.1e+05)"),
+    ("wheelset", "axle_load", 22.5, "looks like kN or t: the unit is N, e.g. 2.25e+04 (kN) or 2.206e+05 (t))"),
+    ("wheelset", "mass", 1.813, "looks like t: the unit is kg, e.g. 1813)"),
+    ("normal", "youngs_modulus", 210.0, "looks like GPa: the unit is Pa, e.g. 2.1e+11)"),
+    ("normal", "youngs_modulus", 210000.0, "looks like MPa: the unit is Pa, e.g. 2.1e+11)"),
+])
+def test_a_load_mass_or_modulus_in_another_unit_is_refused_and_named(section, key, value, hint):
+    """Each of these passed as a positive number before (110 N of axle load, a 1.8-kg wheelset,
+    steel of 210 Pa) and ran to exit 0; the physical ranges (1-60 t of axle load, 100-10,000 kg
+    of wheelset, 1e10-1e12 Pa) refuse them and the hint names the unit that was typed."""
+    data = _data()
+    data.setdefault(section, {})[key] = value
+    with pytest.raises(ConfigError) as info:
+        build_profile_wear_config(data, source="cfg.toml")
+    text = str(info.value)
+    assert "\n" not in text and f"'{section}.{key}'" in text and hint in text
+
+
+def test_a_case_axle_load_below_the_wheelset_weight_is_refused():
+    """[wheelset] axle_load has this check; a case's own axle_load replaced it unchecked."""
+    data = _data()
+    data["simulation_set"]["cases"][3]["axle_load"] = 1.5e4  # in range (1e4..6e5 N), below m g = 17,786 N
+    with pytest.raises(ConfigError) as info:
+        build_profile_wear_config(data, source="cfg.toml")
+    text = str(info.value)
+    assert "\n" not in text and "simulation_set.cases.3.axle_load (15000.0 N, case 'R1000-left')" in text
+    assert "m g = 17785.5 N" in text
+
+
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s

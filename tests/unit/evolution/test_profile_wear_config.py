@@ -103,9 +103,10 @@ def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, valu
     ("normal", "youngs_modulus", 210000.0, "looks like MPa: the unit is Pa, e.g. 2.1e+11)"),
 ])
 def test_a_load_mass_or_modulus_in_another_unit_is_refused_and_named(section, key, value, hint):
-    """Each of these passed as a positive number before (110 N of axle load, a 1.8-kg wheelset,
-    steel of 210 Pa) and ran to exit 0; the physical ranges (1-60 t of axle load, 100-10,000 kg
-    of wheelset, 1e10-1e12 Pa) refuse them and the hint names the unit that was typed."""
+    """A 1.8-kg wheelset and steel of 210 Pa were accepted before (and 110 or 22.5 N of axle load
+    refused by the weight check only, without naming kN); the physical ranges (1-60 t of axle
+    load, 100-10,000 kg of wheelset, 1e10-1e12 Pa) refuse them and the hint names the unit that
+    was typed."""
     data = _data()
     data.setdefault(section, {})[key] = value
     with pytest.raises(ConfigError) as info:

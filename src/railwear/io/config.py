@@ -253,15 +253,22 @@ _UNIT_SLIPS = {"[m]": [("mm", "m", 1000.0)], "[m/s]": [("km/h", "m/s", 3.6)], "[
 def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
     """The (typed unit, SI unit, factor) under which a value beyond its field's bounds would
     meet them in the SI unit of the field's description (160 km/h for 44.4 m/s; -70 mm for
-    -0.070 m; 110 kN for 1.1e5 N, 22.5 kN or t for 2.25e4 or 2.21e5 N; 210 GPa for 2.1e11 Pa)."""
+    -0.070 m; 110 kN for 1.1e5 N, 22.5 kN or t for 2.25e4 or 2.21e5 N; 210 GPa for 2.1e11 Pa), or
+    else under the field's own ``json_schema_extra["unit_slips"]`` (a wheel diameter given for
+    its radius)."""
     value = error.get("input")
     if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)):
         return []
     info = _field_info(model, error["loc"])
-    description = (info.description or "").rstrip() if info is not None else ""
-    for suffix, slips in _UNIT_SLIPS.items():
-        if description.endswith(suffix):
-            return [s for s in slips if _within_bounds(value / s[2], info)]
+    if info is None:
+        return []
+    description = (info.description or "").rstrip()
+    unit_slips = next((s for suffix, s in _UNIT_SLIPS.items() if description.endswith(suffix)), [])
+    own = (info.json_schema_extra or {}).get("unit_slips", []) if isinstance(info.json_schema_extra, dict) else []
+    for slips in (unit_slips, own):  # a field's own slips (e.g. a diameter for a radius) when no unit slip fits
+        fitting = [tuple(s) for s in slips if _within_bounds(value / s[2], info)]
+        if fitting:
+            return fitting
     return []
 
 

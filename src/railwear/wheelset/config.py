@@ -29,6 +29,11 @@ class WheelsetModelSection(_Section):
     name: Literal["wheelset"] = "wheelset"
 
 
+# a wheel is named by its diameter ("920 mm wheels"): a radius key given the diameter (slips as in
+# railwear.io.config._UNIT_SLIPS: typed, the unit, typed value / SI value)
+DIAMETER_SLIPS = [("a diameter", "m (the radius)", 2.0), ("a diameter in mm", "m (the radius)", 2000.0)]
+
+
 class WheelsetSection(_Section):
     """[wheelset]: rigid wheelset and primary suspension (defaults: a passenger-coach
     wheelset in a bogie, see configs/wheelset_s1002_uic60.toml for the sources)."""
@@ -37,7 +42,8 @@ class WheelsetSection(_Section):
     yaw_inertia: float = Field(656.0, gt=0, description="I_z, yaw moment of inertia [kg m^2]")
     spin_inertia: float = Field(168.0, gt=0, description="I_y, moment of inertia about the axle [kg m^2]")
     contact_half_distance: float = Field(0.75, gt=0.3, lt=1.2, description="b, half distance between the contact points [m]")
-    nominal_radius: float = Field(0.46, gt=0.1, lt=1.5, description="r0, nominal rolling radius [m]")
+    nominal_radius: float = Field(0.46, gt=0.2, le=0.75, json_schema_extra={"unit_slips": DIAMETER_SLIPS},
+                                  description="r0, nominal rolling radius: half the wheel diameter (0.2..0.75 m) [m]")
     lateral_stiffness: float = Field(2.0e6, ge=0, description="k_y, primary lateral stiffness, both axle boxes [N/m]")
     lateral_damping: float = Field(0.0, ge=0, description="c_y, primary lateral damping, both axle boxes [N s/m]")
     longitudinal_stiffness: float = Field(1.0e7, ge=0, description="k_x, primary longitudinal stiffness per axle box [N/m]")

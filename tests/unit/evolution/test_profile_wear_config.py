@@ -101,12 +101,15 @@ def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, valu
     ("wheelset", "mass", 1.813, "looks like t: the unit is kg, e.g. 1813)"),
     ("normal", "youngs_modulus", 210.0, "looks like GPa: the unit is Pa, e.g. 2.1e+11)"),
     ("normal", "youngs_modulus", 210000.0, "looks like MPa: the unit is Pa, e.g. 2.1e+11)"),
+    # wheels are named by their diameter ("920 mm wheels"); 0.92 m was a valid radius before
+    ("wheelset", "nominal_radius", 0.92, "looks like a diameter: the unit is m (the radius), e.g. 0.46)"),
+    ("wheelset", "nominal_radius", 920.0, "looks like a diameter in mm: the unit is m (the radius), e.g. 0.46)"),
 ])
 def test_a_load_mass_or_modulus_in_another_unit_is_refused_and_named(section, key, value, hint):
-    """A 1.8-kg wheelset and steel of 210 Pa were accepted before (and 110 or 22.5 N of axle load
-    refused by the weight check only, without naming kN); the physical ranges (1-60 t of axle
-    load, 100-10,000 kg of wheelset, 1e10-1e12 Pa) refuse them and the hint names the unit that
-    was typed."""
+    """A 1.8-kg wheelset, steel of 210 Pa and a 0.92-m wheel radius (a 920-mm wheel's diameter)
+    were accepted before (and 110 or 22.5 N of axle load refused by the weight check only,
+    without naming kN); the physical ranges (1-60 t of axle load, 100-10,000 kg of wheelset,
+    1e10-1e12 Pa, radius 0.2-0.75 m) refuse them and the hint names what was typed."""
     data = _data()
     data.setdefault(section, {})[key] = value
     with pytest.raises(ConfigError) as info:

@@ -50,7 +50,8 @@ class CaseSpec(_Section):
 
     name: str = Field(..., min_length=1, max_length=40)
     track: Literal["tangent", "curve"] = "tangent"
-    radius: float = Field(1000.0, gt=50.0, description="curve radius [m]")
+    radius: float = Field(1000.0, gt=50.0, json_schema_extra={"unit_slips": [("km", "m", 1e-3)]},
+                          description="curve radius [m]")
     cant: float = Field(0.0, ge=0.0, le=0.2, description="cant of the outer rail [m]")
     direction: Literal["right", "left"] = "right"
     transition: float = Field(0.0, ge=0.0, le=500.0, description="entry transition of a curve, within the warm-up "

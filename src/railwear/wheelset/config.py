@@ -182,7 +182,8 @@ class TrackSection(_Section):
     """[track]: design layout (tangent or curve), cant and irregularities."""
 
     kind: Literal["tangent", "curve"] = "tangent"
-    radius: float = Field(1000.0, gt=50.0, description="curve radius [m]")
+    radius: float = Field(1000.0, gt=50.0, json_schema_extra={"unit_slips": [("km", "m", 1e-3)]},
+                          description="curve radius [m]")
     direction: Literal["right", "left"] = "right"
     cant: float = Field(0.0, ge=0, le=0.2, description="cant (superelevation of the outer rail) [m]")
     cant_base: float = Field(1.5, gt=0, description="lateral distance of the rail centres for the cant angle [m]")

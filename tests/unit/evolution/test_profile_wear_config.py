@@ -85,6 +85,7 @@ def test_a_length_given_in_mm_is_named_as_looking_like_mm(section, key, value, m
 @pytest.mark.parametrize("index, key, value, hint", [
     (2, "transition", 15000.0, "looks like mm: the unit is m, e.g. 15)"),
     (0, "speed", 160.0, "looks like km/h: the unit is m/s, e.g. 44.44)"),  # 160 km/h: inside 100 m/s
+    (4, "radius", 0.5, "looks like km: the unit is m, e.g. 500)"),
 ])
 def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, value, hint):
     data = _data()

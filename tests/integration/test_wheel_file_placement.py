@@ -1,7 +1,10 @@
-"""A wheel profile file whose lateral origin is not EN 13715's (taping line at y = 0) in a
-wheelset or profile-wear config: refused with one line naming the file and the key
-``[profiles] wheel_flange_back_y`` (it gave a wheel 70 mm off its rail and exit 0 before), and
-with the key given, the same contact tables as the same wheel in EN 13715's frame."""
+"""Wheel profile files in wheelset and profile-wear configs, with real CLI processes.
+
+A file whose lateral origin is not EN 13715's (taping line at y = 0) is refused with one line
+naming the file and the key ``[profiles] wheel_flange_back_y`` (it gave a wheel 70 mm off its
+rail and exit 0 before); with the key given, it gives the contact tables of the same wheel in
+EN 13715's frame; the key typed in mm gets the mm hint. A wheel whose tread ends before the
+contact is refused naming the file and ``[profiles] shift_limit`` (exit 0 before)."""
 
 from __future__ import annotations
 

@@ -87,7 +87,7 @@ def test_a_length_given_in_mm_is_named_as_looking_like_mm(section, key, value, m
     (0, "speed", 160.0, "looks like km/h: the unit is m/s, e.g. 44.44)"),  # 160 km/h: inside 100 m/s
     (4, "radius", 0.5, "looks like km: the unit is m, e.g. 500)"),
 ])
-def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, value, hint):
+def test_a_case_value_in_another_unit_is_named_as_looking_like_it(index, key, value, hint):
     data = _data()
     data["simulation_set"]["cases"][index][key] = value
     with pytest.raises(ConfigError) as info:
@@ -106,7 +106,7 @@ def test_a_case_value_in_mm_or_km_h_is_named_as_looking_like_it(index, key, valu
     ("wheelset", "nominal_radius", 0.92, "looks like a diameter: the unit is m (the radius), e.g. 0.46)"),
     ("wheelset", "nominal_radius", 920.0, "looks like a diameter in mm: the unit is m (the radius), e.g. 0.46)"),
 ])
-def test_a_load_mass_or_modulus_in_another_unit_is_refused_and_named(section, key, value, hint):
+def test_a_load_mass_modulus_or_wheel_radius_in_another_unit_is_refused_and_named(section, key, value, hint):
     """A 1.8-kg wheelset, steel of 210 Pa and a 0.92-m wheel radius (a 920-mm wheel's diameter)
     were accepted before (and 110 or 22.5 N of axle load refused by the weight check only,
     without naming kN); the physical ranges (1-60 t of axle load, 100-10,000 kg of wheelset,

@@ -226,12 +226,8 @@ def initial_state(config) -> ProfilePairState:
     p = config.profiles
     settings = WearUpdateSettings(smoothing_length=config.wear.smoothing_length, node_spacing=config.wear.node_spacing)
     if p.kind == "files":
-        from railwear.io.profile_formats import read_profile
-
-        path = config.resolve(p.wheel_file)
-        wheel = p.placed_wheel(read_profile(path, kind="wheel", columns=p.column_options()), str(path))
-        return pair_state_from_sources(wheel, str(config.resolve(p.rail_file)), settings=settings,
-                                       columns=p.column_options())
+        wheel, rail = p.read_files(config.resolve)
+        return pair_state_from_sources(wheel, rail, settings=settings)
     return pair_state_from_sources(p.wheel, p.rail, settings=settings)
 
 
@@ -257,14 +253,6 @@ def _nearly_mirror_symmetric(state, options, exact) -> bool:
     return True
 
 
-def _profile_names(config) -> dict:
-    """How messages name the four profiles: their files (worn by the run), or S1002 / UIC60."""
-    p = config.profiles
-    if p.kind == "files":
-        return p.profile_names(str(config.resolve(p.wheel_file)), str(config.resolve(p.rail_file)))
-    return p.profile_names(p.wheel, p.rail)
-
-
 def contact_tables(state: ProfilePairState, config) -> tuple[xr.Dataset, np.ndarray, float]:
     """Contact tables of the state (mirror-symmetric for a symmetric pair), packed for the
     wheelset kernel, and the wall time they took [s]."""
@@ -276,7 +264,7 @@ def contact_tables(state: ProfilePairState, config) -> tuple[xr.Dataset, np.ndar
     t0 = time.perf_counter()
     geometry = contact_geometry(state, o)
     table = geometry.table(o.shifts())
-    check_contacts_inside(geometry, table, _profile_names(config),
+    check_contacts_inside(geometry, table, config.profiles.profile_names(config.resolve),
                           remedy="give a longer profile or a smaller [profiles] shift_limit")
     if _nearly_mirror_symmetric(state, o, is_mirror_symmetric):
         table = mirror_table(table)

@@ -21,8 +21,8 @@ import numpy as np
 import typer
 
 from railwear.analysis.conicity import ConicityError, equivalent_conicity, harmonic_conicity
-from railwear.geometry.wheelset import (DEFAULT_FLANGE_BACK_Y, GeometryError, WheelsetGeometry, check_contacts_inside,
-                                        default_shifts, find_jumps, flange_contact_onset)
+from railwear.geometry.wheelset import (GeometryError, WheelsetGeometry, check_contacts_inside, default_shifts,
+                                        find_jumps, flange_contact_onset)
 from railwear.profiles import Profile, ProfileError, s1002, uic60
 
 __all__ = ["register", "load_profile", "parse_inclination", "parse_shifts", "CommandError"]
@@ -129,19 +129,13 @@ def parse_shifts(text: str) -> np.ndarray:
 def _check_wheel(profile: Profile, spec: str, fby_mm: float | None, option: str, wheel_option: str) -> float:
     """Flange back position [m] of a wheel (option, the profile's own, or EN 13715's -70 mm),
     checked against the profile (taping line on the tread, flange height and thickness)."""
-    from railwear.profiles.checks import check_wheel_placement
+    from railwear.profiles.checks import checked_flange_back
 
-    if fby_mm is not None:
-        fby = _bounded(fby_mm, option, "mm", -300.0, 300.0, "the flange back position") * 1e-3
-        label = option
-    else:
-        fby = profile.flange_back_y if profile.flange_back_y is not None else DEFAULT_FLANGE_BACK_Y
-        label = f"{option} (not given: default)"
+    fby = None if fby_mm is None else _bounded(fby_mm, option, "mm", -300.0, 300.0, "the flange back position") * 1e-3
     try:
-        check_wheel_placement(profile, fby, where=spec, option=label)
+        return checked_flange_back(profile, fby, where=spec, key=option)
     except ProfileError as err:
         raise CommandError(f"{wheel_option}: {err}") from None
-    return fby
 
 
 def _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, radius_right, inclination,

@@ -50,17 +50,12 @@ def load_profile(source, kind: str, step_mm: float = 0.1) -> Profile:
 
 
 def pair_state_from_sources(wheel="S1002", rail="UIC60", *, wheel_right=None, rail_right=None,
-                            settings: WearUpdateSettings | None = None, step_mm: float = 0.1,
-                            columns: dict | None = None) -> ProfilePairState:
-    """:meth:`ProfilePairState.from_sources` with profile files allowed (:func:`load_profile`);
-    ``columns``: the options for CSV (column) files (unit, mirror_y, z_down)."""
-    import functools
-
+                            settings: WearUpdateSettings | None = None, step_mm: float = 0.1) -> ProfilePairState:
+    """:meth:`ProfilePairState.from_sources` with profile files allowed (:func:`load_profile`)."""
     from railwear.io.profile_formats import read_profile
 
     return ProfilePairState.from_sources(wheel, rail, wheel_right=wheel_right, rail_right=rail_right,
-                                         settings=settings, step_mm=step_mm,
-                                         reader=functools.partial(read_profile, columns=columns))
+                                         settings=settings, step_mm=step_mm, reader=read_profile)
 
 
 @dataclass(frozen=True)

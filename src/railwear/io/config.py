@@ -15,6 +15,7 @@ settings classes (one source of truth: :class:`railwear.integrate.inner.InnerSet
 from __future__ import annotations
 
 import math
+import operator
 import tomllib
 from pathlib import Path
 from typing import Literal
@@ -231,15 +232,13 @@ def _field_info(model, loc):
     return info
 
 
+_BOUND_CHECKS = {"gt": operator.gt, "ge": operator.ge, "lt": operator.lt, "le": operator.le}
+
+
 def _within_bounds(value: float, info) -> bool:
     """True if ``value`` meets every numeric bound (gt, ge, lt, le) of the field ``info``."""
-    for bound in info.metadata:
-        for name, ok in (("gt", lambda v, b: v > b), ("ge", lambda v, b: v >= b),
-                         ("lt", lambda v, b: v < b), ("le", lambda v, b: v <= b)):
-            limit = getattr(bound, name, None)
-            if limit is not None and not ok(value, limit):
-                return False
-    return True
+    return all(ok(value, getattr(bound, name)) for bound in info.metadata
+               for name, ok in _BOUND_CHECKS.items() if getattr(bound, name, None) is not None)
 
 
 _BOUND_ERRORS = ("less_than", "less_than_equal", "greater_than", "greater_than_equal")
@@ -264,7 +263,7 @@ def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
         return []
     description = (info.description or "").rstrip()
     unit_slips = next((s for suffix, s in _UNIT_SLIPS.items() if description.endswith(suffix)), [])
-    own = (info.json_schema_extra or {}).get("unit_slips", []) if isinstance(info.json_schema_extra, dict) else []
+    own = info.json_schema_extra.get("unit_slips", []) if isinstance(info.json_schema_extra, dict) else []
     for slips in (unit_slips, own):  # a field's own slips (e.g. a diameter for a radius) when no unit slip fits
         fitting = [tuple(s) for s in slips if _within_bounds(value / s[2], info)]
         if fitting:

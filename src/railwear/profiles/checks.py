@@ -36,7 +36,8 @@ import numpy as np
 
 from .profile import Profile, ProfileError
 
-__all__ = ["MAX_POINTS", "check_points", "check_shape", "check_wheel_placement", "placed_wheel", "SIZE_LIMITS"]
+__all__ = ["MAX_POINTS", "check_points", "check_shape", "check_wheel_placement", "checked_flange_back", "placed_wheel",
+           "SIZE_LIMITS"]
 
 MAX_POINTS = 50_000
 # kind -> (lateral extent [m], vertical extent [m])
@@ -190,6 +191,22 @@ def check_wheel_placement(profile: Profile, flange_back_y: float, where: str | N
                            "15..40 mm (S1002 new: 32.5 mm): is the flange back position right?")
 
 
+def checked_flange_back(profile: Profile, flange_back_y: float | None = None, where: str | None = None,
+                        key: str = "flange_back_y") -> float:
+    """The flange back position [m] of a wheel in its own (file) coordinates: ``flange_back_y``
+    if given, else the profile's own ``flange_back_y``, else EN 13715's -70 mm; checked by
+    :func:`check_wheel_placement`, whose messages name ``where`` and ``key`` (and say when the
+    value was not given)."""
+    own = profile.flange_back_y
+    if flange_back_y is not None:
+        fby, label = float(flange_back_y), key
+    else:
+        fby = own if own is not None else -TAPING_LINE_FROM_FLANGE_BACK
+        label = f"{key} (not given: {'its own' if own is not None else 'default'})"
+    check_wheel_placement(profile, fby, where=where, option=label)
+    return fby
+
+
 def placed_wheel(profile: Profile, flange_back_y: float | None = None, where: str | None = None,
                  key: str = "flange_back_y") -> Profile:
     """The wheel ``profile`` moved laterally into EN 13715's frame: flange back face at -70 mm,
@@ -199,14 +216,10 @@ def placed_wheel(profile: Profile, flange_back_y: float | None = None, where: st
 
     ``flange_back_y`` [m]: the flange back position in the profile's own (file) coordinates;
     None takes the profile's own ``flange_back_y``, else EN 13715's -70 mm. The placement is
-    checked first (:func:`check_wheel_placement`): a file whose origin is elsewhere (e.g. at
+    checked first (:func:`checked_flange_back`): a file whose origin is elsewhere (e.g. at
     the flange back) raises :class:`ProfileError` naming ``where`` and ``key`` instead of
     giving a wheel 70 mm off its rail."""
-    given = flange_back_y is not None
-    own = profile.flange_back_y
-    fby = float(flange_back_y) if given else (own if own is not None else -TAPING_LINE_FROM_FLANGE_BACK)
-    label = key if given else f"{key} (not given: {'its own' if own is not None else 'default'})"
-    check_wheel_placement(profile, fby, where=where, option=label)
+    fby = checked_flange_back(profile, flange_back_y, where=where, key=key)
     shift = -TAPING_LINE_FROM_FLANGE_BACK - fby
     moved = profile.shifted(shift, 0.0) if shift != 0.0 else profile
     if moved.flange_back_y != -TAPING_LINE_FROM_FLANGE_BACK:  # None, or -0.070 up to round-off after the shift

@@ -99,27 +99,32 @@ class ProfilesSection(_Section):
     shift_limit: float = Field(0.012, gt=0, le=0.03, description="contact tables over -limit..limit [m]")
     shift_step: float = Field(1e-4, gt=1e-6, le=1e-3, description="contact table step [m]")
 
-    def placed_wheel(self, profile, where: str):
-        """The wheel read from ``wheel_file`` (at ``where``), checked and moved into EN 13715's
-        frame by :func:`railwear.profiles.checks.placed_wheel` with ``wheel_flange_back_y``."""
+    def read_files(self, resolve) -> tuple:
+        """(wheel, rail) :class:`~railwear.profiles.Profile` of ``wheel_file`` and ``rail_file``
+        (``resolve``: the config's, making a path absolute), read with the CSV settings; the wheel
+        checked and moved into EN 13715's frame by :func:`railwear.profiles.checks.placed_wheel`
+        with ``wheel_flange_back_y``."""
+        from railwear.io.profile_formats import read_profile
         from railwear.profiles.checks import placed_wheel
         from railwear.profiles.profile import ProfileError
 
         key = "[profiles] wheel_flange_back_y"
+        wheel_path = resolve(self.wheel_file)
+        wheel = read_profile(wheel_path, kind="wheel", columns=self.column_options())
         try:
-            return placed_wheel(profile, self.wheel_flange_back_y, where=where, key=key)
+            wheel = placed_wheel(wheel, self.wheel_flange_back_y, where=str(wheel_path), key=key)
         except ProfileError as exc:
             raise ProfileError(f"{exc} ({key} is in m)") from None
+        return wheel, read_profile(resolve(self.rail_file), kind="rail", columns=self.column_options())
 
-    @staticmethod
-    def profile_names(wheel: str, rail: str) -> dict:
-        """How messages name the four profiles of a pair from ``wheel`` and ``rail`` (files, or
-        the standard names) (:func:`railwear.geometry.wheelset.check_contacts_inside`)."""
-        names = {}
-        for body, source in (("wheel", wheel), ("rail", rail)):
-            label = f"[profiles] {body}_file {source}" if source not in ("S1002", "UIC60") else f"[profiles] {body} {source}"
-            names[f"{body}_left"] = names[f"{body}_right"] = label
-        return names
+    def profile_names(self, resolve) -> dict:
+        """How messages name the four profiles (:func:`railwear.geometry.wheelset.check_contacts_inside`):
+        the files (``resolve``: the config's) or the standard names."""
+        if self.kind == "files":
+            sources = {"wheel": f"wheel_file {resolve(self.wheel_file)}", "rail": f"rail_file {resolve(self.rail_file)}"}
+        else:
+            sources = {"wheel": f"wheel {self.wheel}", "rail": f"rail {self.rail}"}
+        return {f"{body}_{side}": f"[profiles] {sources[body]}" for body in sources for side in ("left", "right")}
 
     def column_options(self) -> dict:
         """The CSV settings as :func:`railwear.io.profile_formats.read_profile` ``columns``."""

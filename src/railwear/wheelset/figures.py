@@ -19,11 +19,7 @@ def _profiles(model):
 
             wheel, rail = s1002(), uic60()
         else:
-            from railwear.io.profile_formats import read_profile
-
-            path = model.config.resolve(p.wheel_file)
-            wheel = p.placed_wheel(read_profile(path, kind="wheel", columns=p.column_options()), str(path))
-            rail = read_profile(model.config.resolve(p.rail_file), kind="rail", columns=p.column_options())
+            wheel, rail = p.read_files(model.config.resolve)
     except Exception:  # figures must not fail a finished simulation
         return None
     return (np.asarray(wheel.y), np.asarray(wheel.z)), (np.asarray(rail.y), np.asarray(rail.z))

@@ -116,16 +116,13 @@ def _file_tables(config: WheelsetRunConfig):
     """Tables of the config's wheel and rail files: the wheel placed by its flange back
     (``[profiles] wheel_flange_back_y``), every contact point inside both profiles."""
     from railwear.geometry.wheelset import WheelsetGeometry, check_contacts_inside, default_shifts
-    from railwear.io.profile_formats import read_profile
 
     p = config.profiles
-    wheel_path, rail_path = config.resolve(p.wheel_file), config.resolve(p.rail_file)
-    wheel = p.placed_wheel(read_profile(wheel_path, kind="wheel", columns=p.column_options()), str(wheel_path))
-    rail = read_profile(rail_path, kind="rail", columns=p.column_options())
+    wheel, rail = p.read_files(config.resolve)
     geometry = WheelsetGeometry(wheel, rail, gauge=p.gauge, flange_back=p.flange_back,
                                 radius=config.wheelset.nominal_radius, inclination=p.inclination)
     table = geometry.table(default_shifts(-p.shift_limit, p.shift_limit, p.shift_step))
-    check_contacts_inside(geometry, table, p.profile_names(str(wheel_path), str(rail_path)),
+    check_contacts_inside(geometry, table, p.profile_names(config.resolve),
                           remedy="give a longer profile or a smaller [profiles] shift_limit")
     return T.pack_contact_tables(table, geometry, youngs_modulus=config.normal.youngs_modulus,
                                  poisson=config.normal.poisson), table

@@ -33,9 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railwear.analysis.stability import DISPLACEMENT_NAMES, YAW_NAMES, state_index, state_steps
-
-G = 9.81  # [m/s^2]
-RAIL_SPACING = 1.5  # distance between the rail centres for standard gauge [m]
+from railwear.track.curves import cant_deficiency, unbalanced_acceleration
 
 SIDE_QUANTITIES = (  # (column suffix, records key suffix)
     ("lateral_force_N", "lateral_force"),
@@ -55,11 +53,6 @@ COLUMNS = (["radius_m", "cant_m", "speed_m_s", "cant_deficiency_m", "uncompensat
 
 class CurvingError(ValueError):
     """Invalid curving input; the message names the value."""
-
-
-def cant_deficiency(speed: float, radius: float, cant: float, spacing: float = RAIL_SPACING) -> float:
-    """h_d = V^2 s / (g R) - h [m]."""
-    return speed ** 2 * spacing / (G * radius) - cant
 
 
 def cyclic_states(model, x0: np.ndarray) -> np.ndarray:
@@ -207,7 +200,7 @@ def steady_curving(model, radii, *, cant: float = 0.0, speed: float | None = Non
             converged = False
         row = {"radius_m": radius, "cant_m": float(cant), "speed_m_s": v,
                "cant_deficiency_m": cant_deficiency(v, radius, cant),
-               "uncompensated_acceleration_m_s2": v ** 2 / radius - G * cant / RAIL_SPACING,
+               "uncompensated_acceleration_m_s2": unbalanced_acceleration(v, radius, cant),
                "lateral_shift_m": outward * float(x_new[iy]), "yaw_angle_rad": outward * float(x_new[ipsi]),
                "converged": float(converged), "residual": res, "method": float(method)}
         for side_name, side in (("outer", outer), ("inner", inner)):

@@ -65,6 +65,15 @@ class CaseSpec(_Section):
     initial_lateral: float = Field(0.0, ge=-0.008, le=0.008, description="initial lateral displacement [m]")
     weight: float = Field(..., gt=0.0, description="share of the mileage (normalised over the set) [-]")
 
+    @model_validator(mode="after")
+    def _plausible_curve_speed(self):
+        from railwear.track.curves import curve_speed_problem
+
+        problem = curve_speed_problem(self.speed, self.radius, self.cant) if self.track == "curve" else ""
+        if problem:
+            raise ValueError(f"case {self.name!r}: {problem}")
+        return self
+
 
 class SimulationSetSection(_Section):
     """[simulation_set]: the cases and the collection settings (seconds of fast time)."""

@@ -56,6 +56,7 @@ def simulate_command(
     except ConfigError as exc:
         _fail(str(exc))
     sim = cfg.simulation
+    speed_given = speed is not None
     speed = sim.speed if speed is None else speed
     duration = sim.duration if duration is None else duration
     output_step = sim.output_step if output_step is None else output_step
@@ -64,7 +65,14 @@ def simulate_command(
     _positive(duration, "--duration", "s")
     _positive(output_step, "--output-step", "s")
     if speed > 200:
-        _fail(f"--speed = {speed!r} is not allowed: at most 200 m/s")
+        hint = f" (it looks like km/h: the unit is m/s, e.g. {speed / 3.6:.4g})" if speed / 3.6 <= 200 else ""
+        _fail(f"--speed = {speed!r} is not allowed: at most 200 m/s{hint}")  # simulation.speed: checked on loading
+    if cfg.track.kind == "curve":
+        from railwear.track.curves import curve_speed_problem
+
+        problem = curve_speed_problem(speed, cfg.track.radius, cfg.track.cant, cfg.track.cant_base)
+        if problem:
+            _fail(f"{config}: [track] and {'--speed' if speed_given else 'simulation.speed'}: {problem}")
     if not (math.isfinite(initial) and abs(initial) <= cfg.profiles.shift_limit):
         _fail(f"--initial-lateral = {initial!r} is not allowed: a lateral displacement in m within "
               f"+-profiles.shift_limit = {cfg.profiles.shift_limit} m")

@@ -219,9 +219,11 @@ class TrackSection(_Section):
 
     def cant_deficiency(self, speed: float, gravity: float = 9.81) -> float:
         """Cant deficiency [m]: V^2 s/(g R) - cant, with s = cant_base."""
+        from railwear.track.curves import cant_deficiency
+
         if self.kind == "tangent":
             return 0.0
-        return speed**2 * self.cant_base / (gravity * self.radius) - self.cant
+        return cant_deficiency(speed, self.radius, self.cant, self.cant_base, gravity)
 
     @model_validator(mode="after")
     def _band(self):

@@ -130,6 +130,17 @@ def test_a_case_axle_load_below_the_wheelset_weight_is_refused():
     assert "m g = 17785.5 N" in text
 
 
+def test_a_curve_case_at_a_speed_in_kmh_is_refused_naming_the_case():
+    # R500-right (500 m, 100 mm cant) at 90 "m/s" meant as 90 km/h = 25 m/s: 15.55 m/s^2
+    data = _data()
+    data["simulation_set"]["cases"][4].update(speed=90.0)
+    with pytest.raises(ConfigError) as err:
+        build_profile_wear_config(data, source="x.toml")
+    text = str(err.value)
+    assert text.startswith("x.toml: [simulation_set.cases.4]: case 'R500-right': speed 90 m/s in a 500-m curve")
+    assert "15.5 m/s^2" in text and "it looks like km/h: the unit is m/s, e.g. 25" in text and "\n" not in text, text
+
+
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s

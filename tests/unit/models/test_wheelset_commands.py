@@ -34,6 +34,7 @@ def test_simulate_writes_results_and_figures(tmp_path):
     (["--speed", "-1"], "--speed = -1.0 is not allowed"),
     (["--duration", "0"], "--duration = 0.0 is not allowed"),
     (["--initial-lateral", "0.5"], "--initial-lateral = 0.5 is not allowed"),
+    (["--speed", "300"], "--speed = 300.0 is not allowed: at most 200 m/s (it looks like km/h: the unit is m/s, e.g. 83.33)"),
 ])
 def test_bad_options_exit_2_one_line(tmp_path, args, message):
     out = tmp_path / "never"
@@ -71,3 +72,24 @@ def test_out_that_is_a_file_exits_2_before_simulating(tmp_path):
     assert "is a file, not a directory" in result.output and "Traceback" not in result.output
     assert len(result.output.strip().splitlines()) == 1
     assert in_the_way.read_text() == "keep me"
+
+
+@pytest.mark.parametrize("speed_args, named", [(["--speed", "60"], "--speed"), ([], "simulation.speed")])
+def test_a_curve_run_at_a_speed_in_kmh_exits_2_naming_it(tmp_path, speed_args, named):
+    # R 1000 m, 100 mm cant at 60 m/s (60 km/h meant): 3.6 - 0.654 = 2.95 m/s^2 unbalanced
+    import tomllib
+
+    from railwear.io.config import toml_text
+
+    data = tomllib.loads(open("configs/wheelset_textbook.toml").read())
+    data.setdefault("track", {}).update(kind="curve", radius=1000.0, cant=0.1)
+    if not speed_args:
+        data.setdefault("simulation", {})["speed"] = 60.0
+    config = tmp_path / "curve.toml"
+    config.write_text(toml_text(data))
+    out = tmp_path / "never"
+    result = runner.invoke(app, ["wheelset", "simulate", str(config), *speed_args, "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert f"[track] and {named}" in result.output and "2.95 m/s^2" in result.output
+    assert "it looks like km/h: the unit is m/s, e.g. 16.67" in result.output
+    assert len(result.output.strip().splitlines()) == 1 and not out.exists()

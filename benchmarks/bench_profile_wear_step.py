@@ -23,7 +23,11 @@ run. Also printed, to read the figure:
   time; the ratio of the cases' own time on 2 and on 1 worker (two at once on the machine), and
   the speed-up these parts would give with the serial part at zero;
 - a machine check (two processes running the same collections at once against one alone,
-  without Dask: what the shared machine gave).
+  without Dask: what the shared machine gave);
+- the same step with the geometry side free (the new profiles' tables reused by every
+  evaluation, the profile update a no-op, the cases as in the example): the speed-up 1 -> 2
+  workers that Dask, the cases' imbalance and the machine allow with no serial work, and from it
+  the largest serial part per step [s] with which the target could still be met.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ import numpy as np
 TARGET_SPEEDUP = 1.8
 STEPS = 2      # timed outer steps per run (after one untimed step)
 REPEATS = 4    # runs per executor, in turns
+FREE_REPEATS = 2  # runs per cluster size with the geometry side free
 EXAMPLE = Path(__file__).resolve().parents[1] / "configs" / "profile_wear.toml"
 
 
@@ -180,6 +185,42 @@ def decomposition(step_s: float, evaluations: list, workers: int) -> dict:
             "dask": wall - top, "work": busy}
 
 
+class FreeGeometry:
+    """The geometry side at no cost: the tables and measures of ``state`` computed once, then
+    returned for every evaluation; with :meth:`update` (a no-op) the run's serial part is the
+    outer scheme and the journal entry only."""
+
+    def __init__(self, config, state):
+        from railwear.evolution.profile_wear import tables_and_measures
+
+        self.result = tables_and_measures(state, config)
+
+    def __call__(self, state, config, measures=True):
+        return self.result
+
+    @staticmethod
+    def update(state, depths, distance_km):
+        return state
+
+
+def free_geometry_run(workers: int, config, free: FreeGeometry) -> list[float]:
+    """Wall times [s] of steps 2..1+STEPS on a new ``workers``-worker LocalCluster with the
+    geometry side free (:class:`FreeGeometry`)."""
+    from distributed import Client
+
+    from railwear.distributed.sweep import local_cluster
+    from railwear.evolution.profile_wear import ProfileWearRun, dask_map
+
+    marks: list = []
+    with local_cluster(workers) as cluster, Client(cluster) as client:
+        run = ProfileWearRun(config, None, map_cases=dask_map(client), progress=lambda *_: marks.append(time.perf_counter()),
+                             geometry=free, update=free.update)
+        end = run.run()
+    if end.steps != 1 + STEPS:
+        raise RuntimeError(f"the free-geometry run ended early: {end.message}")
+    return list(np.diff(marks))
+
+
 def run_executor(key: str, config) -> tuple[list[float], np.ndarray, list]:
     """One :func:`timed_run` of ``key`` ('serial', 'dask-1', 'dask-2'); per timed step the
     evaluations are case times [s] (serial) or (wall [s], busy time of each worker [s]) (Dask).
@@ -244,6 +285,19 @@ def main() -> None:
     slowdown = sharing_slowdown()
     print(f"  machine check: two processes running the same collections at once take {slowdown:.2f}x the time of "
           f"one alone (1.00 = two free cores; load average {os.getloadavg()[0]:.2f})")
+    from railwear.evolution.profile_wear import initial_state
+
+    free = FreeGeometry(config, initial_state(config))
+    free_best = {1: np.inf, 2: np.inf}
+    for _ in range(FREE_REPEATS):  # in turns, as above
+        for w in free_best:
+            free_best[w] = min(free_best[w], *free_geometry_run(w, config, free))
+    f1, f2 = free_best[1], free_best[2]
+    allowed = (f1 - TARGET_SPEEDUP * f2) / (TARGET_SPEEDUP - 1.0)
+    print(f"  with the geometry side free (the new profiles' tables reused, the update a no-op): 1 worker {f1:.3f} s, "
+          f"2 workers {f2:.3f} s per step -> {f1 / f2:.2f}x; to reach {TARGET_SPEEDUP}x with these, the serial part "
+          f"(tables, measures, update) could take at most {allowed:.3f} s per step; it took {d1['serial']:.3f} s "
+          f"(1 worker) and {d2['serial']:.3f} s (2 workers) above")
     speedup = t["dask-1"] / t["dask-2"]
     same = all(np.array_equal(worn["serial"], worn[key]) for key in ("dask-1", "dask-2"))
     print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= {TARGET_SPEEDUP}x) -> "

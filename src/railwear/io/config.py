@@ -213,6 +213,9 @@ def validation_error(exc, source: str, model=None) -> "ConfigError":
             examples = " or ".join(f"{error['input'] / s[2]:.4g}" + (f" ({s[0]})" if len(slips) > 1 else "")
                                    for s in slips)
             text += f" (it looks like {typed}: the unit is {unit}, e.g. {examples})"
+        elif model is not None and _reads_as_ratio_denominator(model, error):
+            n = error["input"]
+            text += f" (it looks like the n of 1:n: give the ratio 1/n, e.g. {1.0 / n:.4g} for 1:{n:g})"
         messages.append(text)
     return ConfigError("; ".join(messages))
 
@@ -269,6 +272,17 @@ def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
         if fitting:
             return fitting
     return []
+
+
+def _reads_as_ratio_denominator(model, error: dict) -> bool:
+    """True if the field takes a ratio (``json_schema_extra["ratio"]``, e.g. a rail inclination
+    1:40 = 0.025) and the value beyond its bounds, read as the n of 1:n, would meet them."""
+    value = error.get("input")
+    if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 1:
+        return False
+    info = _field_info(model, error["loc"])
+    extra = info.json_schema_extra if info is not None else None
+    return isinstance(extra, dict) and bool(extra.get("ratio")) and _within_bounds(1.0 / value, info)
 
 
 def _describe(error: dict, source: str) -> str:

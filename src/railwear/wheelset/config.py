@@ -93,7 +93,8 @@ class ProfilesSection(_Section):
         None, ge=-0.3, le=0.3,
         description="files: flange back position in the wheel file's lateral coordinate (default EN 13715's -0.070, "
                     "taping line at y = 0); the wheel is moved so that its taping line is at y = 0 [m]")
-    inclination: float = Field(0.025, ge=0, le=0.1, description="rail inclination as a ratio (1:40 = 0.025)")
+    inclination: float = Field(0.025, ge=0, le=0.1, json_schema_extra={"ratio": True},
+                               description="rail inclination as a ratio (1:40 = 0.025)")
     gauge: float = Field(1.435, gt=1.0, lt=1.8, description="track gauge [m]")
     flange_back: float = Field(1.360, gt=1.0, lt=1.8, description="flange back spacing [m]")
     shift_limit: float = Field(0.012, gt=0, le=0.03, description="contact tables over -limit..limit [m]")

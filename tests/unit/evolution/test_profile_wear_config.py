@@ -141,6 +141,21 @@ def test_a_curve_case_at_a_speed_in_kmh_is_refused_naming_the_case():
     assert "15.5 m/s^2" in text and "it looks like km/h: the unit is m/s, e.g. 25" in text and "\n" not in text, text
 
 
+@pytest.mark.parametrize("value, hint", [(40, "e.g. 0.025 for 1:40"), (20.0, "e.g. 0.05 for 1:20"), (0.5, None)])
+def test_a_rail_inclination_given_as_the_n_of_1_to_n_is_named(value, hint):
+    # 1:40 is 0.025; 0.5 is beyond the bound read either way (1/0.5 = 2), so it gets no hint
+    data = _data()
+    data["profiles"]["inclination"] = value
+    with pytest.raises(ConfigError) as err:
+        build_profile_wear_config(data, source="x.toml")
+    text = str(err.value)
+    assert "profiles.inclination" in text and str(value) in text
+    if hint is None:
+        assert "1:n" not in text, text
+    else:
+        assert "it looks like the n of 1:n: give the ratio 1/n" in text and hint in text, text
+
+
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s

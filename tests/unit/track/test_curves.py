@@ -26,7 +26,7 @@ def test_unbalanced_acceleration_is_g_times_cant_deficiency_over_rail_spacing():
 
 
 def test_the_example_curves_pass_and_a_speed_in_kmh_is_named():
-    # the example set's curves: 50-90 mm cant deficiency, well inside the bound
+    # the example set's curves: 64-98 mm cant deficiency, well inside the bound
     for v, r, h in ((36.0, 1000.0, 0.1), (25.0, 500.0, 0.1), (19.0, 300.0, 0.12)):
         assert curve_speed_problem(v, r, h) == ""
     # 60 km/h typed as 60 m/s in R 1000 / 100 mm: 3.6 - 0.654 = 2.95 m/s^2 > 2.5

@@ -52,6 +52,19 @@ def test_bad_config_exits_2_with_one_line_and_writes_nothing(tmp_path):
     assert not (tmp_path / "nothing").exists()
 
 
+def test_a_misspelt_wear_law_parameter_exits_2_before_the_run(tmp_path):
+    # before: a traceback (rc 1) from the first case, with run.json and the journal written
+    bad = tmp_path / "bad.toml"
+    bad.write_text(EXAMPLE.read_text().replace('law = "usfd"', 'law = "archard"', 1)
+                   + "\n[wear.parameters]\nhardnes = 3.0e9\nk = 1.0e-4\n")
+    out = tmp_path / "out"
+    proc = _cli(bad, "--out", out, "--workers", "0")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "unknown parameter 'hardnes'; allowed: hardness, k, wear_map" in lines[0], proc.stderr
+    assert not out.exists()
+
+
 def test_a_bad_profile_file_exits_2_with_one_line_naming_it_and_writes_nothing(tmp_path):
     """A measured wheel file in the wrong units (x1000) and one with a NaN row: refused before
     the run directory is made (a traceback and a half-made directory before)."""

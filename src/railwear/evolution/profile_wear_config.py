@@ -46,6 +46,19 @@ class WearSection(_Section):
     rail_passages_per_km: float = Field(1.0, ge=0, description="wheel passages per side over the simulated rail section per km of mileage [1/km]")
     fastsim_cells: int = Field(20, ge=4, le=100, description="FASTSIM cells per strip and strips of the wear patch")
 
+    @model_validator(mode="after")
+    def _law_and_parameters(self):
+        """The law is built here once, so that a bad parameter stops the config on loading (exit 2)
+        and not a case in the run."""
+        from railwear.wear.laws import WearLawInputError
+        from railwear.wear.profile_collection import make_wear_law
+
+        try:
+            make_wear_law(self.law, **self.parameters)
+        except WearLawInputError as exc:
+            raise ValueError(f"{exc} ([wear.parameters])") from None
+        return self
+
 
 class OuterSection(_Section):
     """[outer]: outer scheme, step control in mileage, end and reprofiling limits."""

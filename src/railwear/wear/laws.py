@@ -70,10 +70,70 @@ from railwear.contact.fields import TractionField, uniform_slip_field
 #: studies all read it from here.
 BENCHMARK_WEAR_COEFFICIENT = 5e-6
 
+# Plausible ranges of the laws' parameters as a config gives them: (unit, low, high, slips), a
+# slip being (what was typed instead, typed value / SI value). The classes take any positive
+# value (a study may scale them); a config's parameters go through
+# :func:`railwear.wear.profile_collection.make_wear_law`, which checks these
+# (:func:`parameter_problem`). Hardness: wheel and rail steels are 235-440 HB (2.3-4.3 GPa).
+# beta: frictional-energy coefficients of wheel/rail steels lie around 1e-14..1e-10 m^3/J
+# (the paper: ~1e-12); a specific wear rate in mm^3/(N m) is 1e9 times the SI value.
+# threshold: the USFD regime boundaries lie at T-gamma/A = 10.4 and 77.2 N/mm^2.
+PARAMETER_RANGES: dict[str, tuple[str, float, float, tuple]] = {
+    "hardness": ("Pa", 5e8, 2e10, (("MPa", 1e-6), ("GPa", 1e-9), ("HB or HV (kgf/mm^2)", 1.0 / 9.80665e6))),
+    "density": ("kg/m^3", 5e3, 1e4, (("g/cm^3", 1e-3),)),
+    "beta": ("m^3/J", 1e-16, 1e-8, (("mm^3/(N m)", 1e9),)),
+    "beta_mild": ("m^3/J", 1e-16, 1e-8, (("mm^3/(N m)", 1e9),)),
+    "beta_severe": ("m^3/J", 1e-16, 1e-8, (("mm^3/(N m)", 1e9),)),
+    "threshold": ("N/m^2", 1e5, 1e9, (("N/mm^2", 1e-6),)),
+    "k": ("-", 1e-9, 1.0, ()),
+}
+
+
+def parameter_problem(key: str, value) -> str:
+    """"" if a wear-law parameter ``key`` = ``value`` (SI) is within :data:`PARAMETER_RANGES`
+    (or has no range there); else what is wrong, naming the unit it looks typed in, if any."""
+    if key not in PARAMETER_RANGES:
+        return ""
+    unit, lo, hi, slips = PARAMETER_RANGES[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f"{key} = {value!r} is not a number (a value in {unit}, {lo:g}..{hi:g})"
+    if math.isfinite(value) and lo <= value <= hi:
+        return ""
+    text = f"{key} = {value!r} is outside {lo:g}..{hi:g} {unit}"
+    fitting = [(typed, value / factor) for typed, factor in slips if lo <= value / factor <= hi]
+    if fitting and math.isfinite(value):
+        typed, si = fitting[0]
+        text += f" (it looks like {typed}: the unit is {unit}, e.g. {si:.4g})"
+    return text
+
+
+def wear_map_problem(velocity_edges, pressure_edges, k_values) -> str:
+    """"" if a config's Archard wear map is plausible in SI units; else what is wrong. Its
+    pressures must reach wheel-rail contact pressures (0.3-3 GPa: a largest edge below 10 MPa
+    puts every contact in the last column), its velocities stay below 100 m/s (sliding speeds
+    are below 1 m/s), and k is dimensionless, at most 1 (Jendel's map spans ~1e-4..4e-3)."""
+    try:
+        v = np.asarray(velocity_edges, dtype=float)
+        p = np.asarray(pressure_edges, dtype=float)
+        k = np.asarray(k_values, dtype=float)
+    except (TypeError, ValueError):
+        return "wear_map velocity_edges, pressure_edges and k_values must be lists of numbers (k_values a list of rows)"
+    if p.size and np.all(np.isfinite(p)) and p.max() < 1e7:
+        return (f"wear_map pressure_edges end at {p.max():g} Pa, below any wheel-rail contact pressure "
+                f"(0.3-3 GPa) (it looks like MPa: the unit is Pa, e.g. {p.max() * 1e6:.4g})")
+    if v.size and np.all(np.isfinite(v)) and v.max() > 100.0:
+        return (f"wear_map velocity_edges reach {v.max():g} m/s, far above any sliding velocity (below 1 m/s) "
+                f"(it looks like mm/s: the unit is m/s, e.g. {v.max() * 1e-3:.4g})")
+    if k.size and np.all(np.isfinite(k)) and k.max() > 1.0:
+        return f"wear_map k_values reach {k.max():g}; Archard's k is dimensionless and at most 1 (typically 1e-6..1e-2)"
+    return ""
+
+
 __all__ = [
     "ArchardWear",
     "FrictionalEnergyWear",
     "MildSevereWear",
+    "PARAMETER_RANGES",
     "STEEL_DENSITY",
     "USFDWear",
     "WEAR_LAWS",
@@ -82,7 +142,9 @@ __all__ = [
     "WearLawInputError",
     "WearMap",
     "contact_field",
+    "parameter_problem",
     "usfd_wear_coefficient",
+    "wear_map_problem",
 ]
 
 STEEL_DENSITY = 7850.0  # kg/m^3

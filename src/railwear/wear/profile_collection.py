@@ -59,6 +59,7 @@ patch is the next step if those counts are large.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 
@@ -68,7 +69,7 @@ from numba import njit
 from railwear.contact.fastsim import BOUNDS, fastsim_flexibility_kernel, fastsim_kernel
 from railwear.contact.fields import TractionField, strip_grid
 from railwear.contact.hertz import hertz_kernel
-from railwear.wear.laws import WEAR_LAWS, WearLaw, WearLawInputError, WearMap
+from railwear.wear.laws import WEAR_LAWS, WearLaw, WearLawInputError, WearMap, parameter_problem, wear_map_problem
 
 __all__ = [
     "ContactMaterial",
@@ -244,20 +245,41 @@ def make_wear_law(name: str, **params) -> WearLaw:
     2002) is such a table; its coefficients are not transcribed here, give them);
     ``usfd``: optional ``density`` [kg/m^3]; ``frictional-energy``: ``beta`` [m^3/J];
     ``mild-severe``: ``threshold`` [N/m^2], ``beta_mild``, ``beta_severe`` [m^3/J].
+
+    The entry of a config's ``[wear]``: unknown or missing parameters, values outside
+    :data:`railwear.wear.laws.PARAMETER_RANGES` (with the unit they look typed in) and an
+    implausible wear map raise :class:`WearLawInputError` naming them.
     """
     try:
         cls = WEAR_LAWS[name]
     except KeyError:
         raise WearLawInputError(f"unknown wear law {name!r}; allowed: {', '.join(WEAR_LAWS)}") from None
+    accepted = [p for p in inspect.signature(cls.__init__).parameters.values() if p.name != "self"]
+    allowed = ", ".join(p.name for p in accepted) or "none"
+    for key in params:
+        if key not in {p.name for p in accepted}:
+            raise WearLawInputError(f"wear law {name!r}: unknown parameter {key!r}; allowed: {allowed}")
+    for p in accepted:
+        if p.default is inspect.Parameter.empty and p.name not in params:
+            raise WearLawInputError(f"wear law {name!r}: parameter {p.name!r} is missing (parameters: {allowed})")
+    for key, value in params.items():
+        problem = parameter_problem(key, value)
+        if problem:
+            raise WearLawInputError(f"wear law {name!r}: {problem}")
     params = dict(params)
     wm = params.get("wear_map")
+    if wm is not None and not isinstance(wm, (dict, WearMap)):
+        raise WearLawInputError(f"wear law {name!r}: wear_map = {wm!r} is not a table (give velocity_edges [m/s], "
+                                "pressure_edges [Pa] and k_values)")
     if isinstance(wm, dict):
-        try:
-            params["wear_map"] = WearMap(np.asarray(wm["velocity_edges"], float), np.asarray(wm["pressure_edges"], float),
-                                         np.asarray(wm["k_values"], float))
-        except KeyError as exc:
-            raise WearLawInputError(f"wear law archard: wear_map lacks {exc.args[0]!r} "
-                                    "(needs velocity_edges, pressure_edges, k_values)") from None
+        keys = ("velocity_edges", "pressure_edges", "k_values")
+        for key in keys:
+            if key not in wm:
+                raise WearLawInputError(f"wear law {name}: wear_map lacks {key!r} (needs {', '.join(keys)})")
+        problem = wear_map_problem(*(wm[key] for key in keys))
+        if problem:
+            raise WearLawInputError(f"wear law {name!r}: {problem}")
+        params["wear_map"] = WearMap(*(np.asarray(wm[key], float) for key in keys))
     try:
         return cls(**params)
     except TypeError as exc:

@@ -156,6 +156,18 @@ def test_a_rail_inclination_given_as_the_n_of_1_to_n_is_named(value, hint):
         assert "it looks like the n of 1:n: give the ratio 1/n" in text and hint in text, text
 
 
+def test_a_wear_law_parameter_is_checked_on_loading_not_in_the_run():
+    # before, hardness = 300 (HB) ran and ended after the first collections with "depth 87.59 mm
+    # in one update exceeds max_depth" (rc 4), and a misspelt parameter with a traceback (rc 1)
+    data = _data()
+    data["wear"].update(law="archard", parameters={"hardness": 300.0, "k": 1e-4})
+    with pytest.raises(ConfigError) as err:
+        build_profile_wear_config(data, source="x.toml")
+    text = str(err.value)
+    assert text.startswith("x.toml: [wear]: wear law 'archard': hardness = 300.0 is outside 5e+08..2e+10 Pa"), text
+    assert "HB or HV" in text and "[wear.parameters]" in text and "\n" not in text
+
+
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s

@@ -310,3 +310,43 @@ def test_samples_from_wheelset_records_and_rates_per_km():
     assert areas["rail_left"] == pytest.approx(0.4 * res.law_area["rail_left"], rel=1e-15)
     with pytest.raises(WearLawInputError, match="no 'left_2_normal_force'"):
         samples_from_records(rec, "left_2", "left", 1e-3, 30.0)
+
+
+@pytest.mark.parametrize("law_name, params, words", [
+    # HV/HB 300 is 300 kgf/mm^2 = 2.942e9 Pa; 3000 MPa and 3 GPa are 3e9 Pa
+    ("archard", dict(hardness=300.0, k=1e-4), ["hardness = 300.0", "HB or HV", "2.942e+09"]),
+    ("archard", dict(hardness=3000.0, k=1e-4), ["hardness = 3000.0", "MPa", "3e+09"]),
+    ("archard", dict(hardness=3.0, k=1e-4), ["hardness = 3.0", "GPa", "3e+09"]),
+    ("usfd", dict(density=7.85), ["density = 7.85", "g/cm^3", "7850"]),
+    # a specific wear rate of 1e-4 mm^3/(N m) is 1e-13 m^3/J
+    ("frictional-energy", dict(beta=1e-4), ["beta = 0.0001", "mm^3/(N m)", "1e-13"]),
+    ("mild-severe", dict(threshold=10.4, beta_mild=1e-13, beta_severe=1e-11), ["threshold = 10.4", "N/mm^2", "1.04e+07"]),
+    ("archard", dict(hardness=-1.0, k=1e-4), ["hardness = -1.0", "5e+08..2e+10 Pa"]),
+    ("archard", dict(hardnes=3e9, k=1e-4), ["unknown parameter 'hardnes'", "allowed: hardness, k, wear_map"]),
+    ("archard", dict(k=1e-4), ["'hardness' is missing"]),
+    ("archard", dict(hardness="hard", k=1e-4), ["hardness = 'hard' is not a number"]),
+    ("archard", dict(hardness=3e9, wear_map="jendel"), ["wear_map = 'jendel' is not a table"]),
+    ("archard", dict(hardness=3e9, wear_map=dict(LAWS["archard-map"]["wear_map"], pressure_edges=[0.0, 2400.0, 1e5])),
+     ["pressure_edges end at 100000 Pa", "MPa", "1e+11"]),
+    ("archard", dict(hardness=3e9, wear_map=dict(LAWS["archard-map"]["wear_map"], velocity_edges=[0, 200, 700, 1e4])),
+     ["velocity_edges reach 10000 m/s", "mm/s"]),
+    ("archard", dict(hardness=3e9, wear_map=dict(LAWS["archard-map"]["wear_map"], k_values=[[5, 35]] * 3)),
+     ["k_values reach 35", "dimensionless"]),
+])
+def test_a_config_wear_law_with_a_bad_parameter_is_named(law_name, params, words):
+    with pytest.raises(WearLawInputError) as err:
+        make_wear_law(law_name, **params)
+    text = str(err.value)
+    for w in words:
+        assert w in text, text
+
+
+def test_published_and_shipped_wear_parameters_pass_the_ranges():
+    # the paper's beta ~1e-12 m^3/J, rail steel 3 GPa, steel 7850 kg/m^3, the USFD regime limits
+    # 10.4 and 77.2 N/mm^2 as thresholds, the test laws above
+    make_wear_law("frictional-energy", beta=1e-12)
+    make_wear_law("usfd", density=7850.0)
+    for threshold in (10.4e6, 77.2e6):
+        make_wear_law("mild-severe", threshold=threshold, beta_mild=1e-13, beta_severe=1e-11)
+    for name in LAWS:
+        law(name)

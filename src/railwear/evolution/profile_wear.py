@@ -113,26 +113,53 @@ def dask_map(client):
     return run
 
 
+CLAMPED_DEPTH_FACTOR = 10.0  # [-] see ProfileSpace
+
+
 class ProfileSpace:
     """How the outer schemes of :mod:`railwear.integrate.outer` move a profile state: rates are
     dicts of nodal rates [m/km] per profile, increments dicts of nodal depths [m].
 
     ``heun``: the scheme's Euler move makes Heun's predictor; the last one is kept as
-    ``predicted``, so that the run evaluates it without the measures (they are not recorded)."""
+    ``predicted``, so that the run evaluates it without the measures (they are not recorded).
 
-    def __init__(self, heun: bool = False, update=None):
+    ``max_depth`` [m] and ``min_step_km`` [km] (the controller's): a move at the smallest step
+    that is more than :data:`CLAMPED_DEPTH_FACTOR` times the max depth stops the run
+    (:class:`railwear.integrate.outer.OuterStepError`): the controller accepts any step at its
+    lower bound, and such a move is a wear rate far beyond the step control (e.g. a wrong
+    ``[wear] scale``), not wear to apply."""
+
+    def __init__(self, heun: bool = False, update=None, max_depth: float | None = None,
+                 min_step_km: float | None = None):
         self.heun = heun
         self.update = update or worn_state
         self.predicted = None
+        self.max_depth, self.min_step_km = max_depth, min_step_km
+
+    def _check(self, increment: dict, step_km: float) -> None:
+        if self.max_depth is None or self.min_step_km is None or step_km > self.min_step_km * (1 + 1e-12):
+            return
+        depth = max((float(np.max(np.abs(v))) for v in increment.values() if np.size(v)), default=0.0)
+        if depth > CLAMPED_DEPTH_FACTOR * self.max_depth:
+            from railwear.integrate.outer import OuterStepError
+
+            raise OuterStepError(
+                f"the wear rates ask for outer steps below [outer] min_step_km = {self.min_step_km:g} km: a step of "
+                f"{step_km:g} km moves a profile by {depth * 1e3:.4g} mm, {depth / self.max_depth:.3g} times [outer] "
+                f"max_depth = {self.max_depth * 1e3:g} mm; check [wear] scale and [wear.parameters] (the units of the "
+                "law's coefficients), or lower min_step_km")
 
     def euler(self, state: ProfilePairState, rates: dict, step_km: float) -> ProfilePairState:
         """``state.advanced(rates, step_km)``, through the update hook."""
-        new = self.update(state, {k: np.asarray(v, dtype=float) * step_km for k, v in rates.items()}, step_km)
+        increment = {k: np.asarray(v, dtype=float) * step_km for k, v in rates.items()}
+        self._check(increment, step_km)
+        new = self.update(state, increment, step_km)
         if self.heun:
             self.predicted = new
         return new
 
     def apply(self, state: ProfilePairState, increment: dict, step_km: float) -> ProfilePairState:
+        self._check(increment, step_km)
         return self.update(state, increment, step_km)
 
     @staticmethod
@@ -431,7 +458,8 @@ class ProfileWearRun(OuterDriver):
             ctl = CombinedController(ctl, ErrorController(cfg.tolerance, order=1, min_step_km=cfg.min_step_km,
                                                           max_step_km=cfg.max_step_km))
         trial = HeunTrial() if cfg.scheme == "heun" else EulerTrial()
-        self.space = ProfileSpace(heun=cfg.scheme == "heun", update=self.update)
+        self.space = ProfileSpace(heun=cfg.scheme == "heun", update=self.update, max_depth=cfg.max_depth,
+                                  min_step_km=cfg.min_step_km)
         return ControlledScheme(trial, ctl, self.space, max_rejections=20)
 
     # ------------------------------------------------------------------ OuterDriver contract
@@ -541,11 +569,15 @@ class ProfileWearRun(OuterDriver):
     def _initial_state(self) -> ProfilePairState:
         """:func:`initial_state` of the config; a profile file that cannot be read or is not a
         plausible profile raises :class:`ProfileWearError` (its message names the file)."""
+        from railwear.geometry.wear_geometry import contact_geometry
+        from railwear.geometry.wheelset import GeometryError, check_wheelset_fits
         from railwear.profiles.profile import ProfileError
 
         try:
-            return initial_state(self.config)
-        except ProfileError as exc:
+            state = initial_state(self.config)
+            check_wheelset_fits(contact_geometry(state, geometry_options(self.config)), "[profiles] gauge and flange_back")
+            return state
+        except (ProfileError, GeometryError) as exc:
             raise ProfileWearError(str(exc)) from None
 
     def _ended(self, entries: list[dict]) -> RunEnd | None:

@@ -21,8 +21,8 @@ import numpy as np
 import typer
 
 from railwear.analysis.conicity import ConicityError, equivalent_conicity, harmonic_conicity
-from railwear.geometry.wheelset import (GeometryError, WheelsetGeometry, check_contacts_inside, default_shifts,
-                                        find_jumps, flange_contact_onset)
+from railwear.geometry.wheelset import (GeometryError, WheelsetGeometry, check_contacts_inside, check_wheelset_fits,
+                                        default_shifts, find_jumps, flange_contact_onset)
 from railwear.profiles import Profile, ProfileError, s1002, uic60
 
 __all__ = ["register", "load_profile", "parse_inclination", "parse_shifts", "CommandError"]
@@ -163,6 +163,7 @@ def _geometry(wheel, wheel_right, rail, rail_right, gauge, flange_back, radius, 
         geo = WheelsetGeometry(w, r, wheel_right=wr, rail_right=rr, gauge=gauge_m, flange_back=fb_m, radius=radius,
                                radius_right=radius_right, inclination=incl, flange_back_y=fby,
                                flange_back_y_right=fby_r)
+        check_wheelset_fits(geo, "--gauge and --flange-back")
     except (GeometryError, ProfileError) as err:
         raise CommandError(str(err)) from None
     return geo, names

@@ -402,6 +402,45 @@ def check_contacts_inside(geometry: WheelsetGeometry, table: xr.Dataset, names: 
                     f"the contact region there; {remedy}")
 
 
+PLAY_TOLERANCE = 1e-6  # [m] a play of zero (gauge = flange gauge: contact at both flange roots) is round-off either way
+
+
+def flange_play(geometry: WheelsetGeometry) -> tuple[float, float, float] | None:
+    """(play, Sd left, Sd right) [m] of a wheelset geometry: the track gauge less the flange back
+    spacing and both wheels' flange thicknesses Sd (EN 15313, 10 mm above the taping line, which
+    EN 13715 puts 70 mm from the flange back); None if a wheel's Sd cannot be measured (no flange).
+    Standard track and new S1002 wheels: 1.435 - 1.360 - 2 x 0.0325 = +10 mm."""
+    from railwear.geometry.wear_geometry import _wheel_measures_fast
+    from railwear.profiles.profile import ProfileError
+
+    sds = []
+    for side in (geometry.left, geometry.right):
+        flange_back_y = 0.5 * geometry.flange_back - side.e0
+        try:
+            sd = _wheel_measures_fast(side.wheel.with_flange_back_y(flange_back_y),
+                                      taping_y=flange_back_y - DEFAULT_FLANGE_BACK_Y)[0]
+        except (ProfileError, ValueError):
+            return None
+        if not math.isfinite(sd):
+            return None
+        sds.append(sd)
+    return geometry.gauge - geometry.flange_back - sds[0] - sds[1], sds[0], sds[1]
+
+
+def check_wheelset_fits(geometry: WheelsetGeometry, where: str) -> None:
+    """Raise :class:`GeometryError` if the wheelset's flanges overlap the track gauge
+    (:func:`flange_play` < 0): the centred wheelset would stand on both flanges, and every
+    table value would describe that (contact angles of 40-70 deg at zero shift, an equivalent
+    conicity of 2-5), not running on the treads. ``where`` names the keys or options."""
+    play = flange_play(geometry)
+    if play is not None and play[0] < -PLAY_TOLERANCE:
+        raise GeometryError(
+            f"{where}: the wheelset does not fit the track: gauge {geometry.gauge:g} m - flange back "
+            f"{geometry.flange_back:g} m - Sd {play[1] * 1e3:.2f} mm (left) - Sd {play[2] * 1e3:.2f} mm (right) "
+            f"= {play[0] * 1e3:.1f} mm of flange play, below 0 (the centred wheelset would stand on both flanges; "
+            "standard gauge and new S1002 wheels: 1.435 - 1.360 m - 2 x 32.5 mm = +10 mm)")
+
+
 @dataclass(frozen=True)
 class Jump:
     """A jump of the contact point between two neighbouring shifts."""

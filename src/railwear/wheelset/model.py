@@ -103,11 +103,12 @@ def constant_curve(radius: float, cant: float = 0.0, direction: str = "right", *
 @lru_cache(maxsize=16)
 def _standard_tables(wheel: str, rail: str, inclination: float, gauge: float, flange_back: float, radius: float,
                      limit: float, step: float, youngs: float, poisson: float):
-    from railwear.geometry.wheelset import WheelsetGeometry, default_shifts
+    from railwear.geometry.wheelset import WheelsetGeometry, check_wheelset_fits, default_shifts
     from railwear.profiles.standard import s1002, uic60
 
     geometry = WheelsetGeometry(s1002(), uic60(), gauge=gauge, flange_back=flange_back, radius=radius,
                                 inclination=inclination)
+    check_wheelset_fits(geometry, "[profiles] gauge and flange_back")
     table = geometry.table(default_shifts(-limit, limit, step))
     return T.pack_contact_tables(table, geometry, youngs_modulus=youngs, poisson=poisson), table
 
@@ -115,12 +116,14 @@ def _standard_tables(wheel: str, rail: str, inclination: float, gauge: float, fl
 def _file_tables(config: WheelsetRunConfig):
     """Tables of the config's wheel and rail files: the wheel placed by its flange back
     (``[profiles] wheel_flange_back_y``), every contact point inside both profiles."""
-    from railwear.geometry.wheelset import WheelsetGeometry, check_contacts_inside, default_shifts
+    from railwear.geometry.wheelset import (WheelsetGeometry, check_contacts_inside, check_wheelset_fits,
+                                            default_shifts)
 
     p = config.profiles
     wheel, rail = p.read_files(config.resolve)
     geometry = WheelsetGeometry(wheel, rail, gauge=p.gauge, flange_back=p.flange_back,
                                 radius=config.wheelset.nominal_radius, inclination=p.inclination)
+    check_wheelset_fits(geometry, "[profiles] gauge and flange_back")
     table = geometry.table(default_shifts(-p.shift_limit, p.shift_limit, p.shift_step))
     check_contacts_inside(geometry, table, p.profile_names(config.resolve),
                           remedy="give a longer profile or a smaller [profiles] shift_limit")

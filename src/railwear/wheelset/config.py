@@ -34,6 +34,12 @@ class WheelsetModelSection(_Section):
 DIAMETER_SLIPS = [("a diameter", "m (the radius)", 2.0), ("a diameter in mm", "m (the radius)", 2000.0)]
 
 
+# Radius of gyration sqrt(I/m) [m] of a wheelset about the vertical axis (yaw: the wheels and
+# brake discs sit 0.5-1 m from the centre; 0.75-0.79 m for the shipped configs) and about the
+# axle (spin: within the wheel radius; 0.25-0.37 m for the shipped configs).
+GYRATION_RANGES = {"yaw_inertia": (0.2, 1.5), "spin_inertia": (0.1, 0.75)}
+
+
 class WheelsetSection(_Section):
     """[wheelset]: rigid wheelset and primary suspension (defaults: a passenger-coach
     wheelset in a bogie, see configs/wheelset_s1002_uic60.toml for the sources)."""
@@ -73,6 +79,23 @@ class WheelsetSection(_Section):
     def _load_carries_the_wheelset(self):
         if self.axle_load < self.mass * 9.81:
             raise ValueError(f"axle_load ({self.axle_load} N) must be at least the wheelset's weight m g = {self.mass * 9.81:.6g} N")
+        return self
+
+    @model_validator(mode="after")
+    def _plausible_inertias(self):
+        """A moment of inertia typed in t m^2 (0.7 for 700 kg m^2) would make the wheelset yaw
+        or spin 1000 times too easily and still run: each must give a wheelset's radius of
+        gyration sqrt(I/m) (:data:`GYRATION_RANGES`)."""
+        for key, (lo, hi) in GYRATION_RANGES.items():
+            value = getattr(self, key)
+            radius = math.sqrt(value / self.mass)
+            if lo <= radius <= hi:
+                continue
+            text = (f"{key} = {value:g} kg m^2 gives a radius of gyration sqrt(I/m) = {radius:.3g} m with mass = "
+                    f"{self.mass:g} kg; a wheelset's lies within {lo:g}..{hi:g} m")
+            if lo <= math.sqrt(1e3 * value / self.mass) <= hi:
+                text += f" (it looks like t m^2: the unit is kg m^2, e.g. {1e3 * value:g})"
+            raise ValueError(text)
         return self
 
 

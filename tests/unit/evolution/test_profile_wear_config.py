@@ -168,6 +168,25 @@ def test_a_wear_law_parameter_is_checked_on_loading_not_in_the_run():
     assert "HB or HV" in text and "[wear.parameters]" in text and "\n" not in text
 
 
+@pytest.mark.parametrize("key, value, words", [
+    # the example's wheelset: 1813 kg, 1120 and 112 kg m^2 (radii of gyration 0.786 and 0.249 m)
+    ("yaw_inertia", 1.12, ["sqrt(I/m) = 0.0249 m", "it looks like t m^2: the unit is kg m^2, e.g. 1120"]),
+    ("spin_inertia", 0.112, ["sqrt(I/m) = 0.00786 m", "e.g. 112"]),
+    ("yaw_inertia", 1.0e6, ["sqrt(I/m) = 23.5 m", "0.2..1.5 m"]),
+])
+def test_a_moment_of_inertia_off_a_wheelsets_radius_of_gyration_is_refused(key, value, words):
+    data = _data()
+    data["wheelset"][key] = value
+    with pytest.raises(ConfigError) as err:
+        build_profile_wear_config(data, source="x.toml")
+    text = str(err.value)
+    assert text.startswith(f"x.toml: [wheelset]: {key} = "), text
+    for w in words:
+        assert w in text, text
+    if value > 1e3:
+        assert "t m^2" not in text
+
+
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s

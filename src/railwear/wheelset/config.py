@@ -54,7 +54,7 @@ class WheelsetSection(_Section):
     lateral_damping: float = Field(0.0, ge=0, description="c_y, primary lateral damping, both axle boxes [N s/m]")
     longitudinal_stiffness: float = Field(1.0e7, ge=0, description="k_x, primary longitudinal stiffness per axle box [N/m]")
     longitudinal_damping: float = Field(0.0, ge=0, description="c_x, primary longitudinal damping per axle box [N s/m]")
-    suspension_half_spacing: float = Field(1.0, gt=0, description="d, half lateral spacing of the axle-box springs [m]")
+    suspension_half_spacing: float = Field(1.0, gt=0, le=2.5, description="d, half lateral spacing of the axle-box springs (up to 2.5 m) [m]")
     yaw_stiffness: float | None = Field(None, ge=0, description="k_psi [N m/rad]; default 2 k_x d^2")
     yaw_damping: float | None = Field(None, ge=0, description="c_psi [N m s/rad]; default 2 c_x d^2")
     axle_load: float = Field(1.4e5, ge=1.0e4, le=6.0e5,

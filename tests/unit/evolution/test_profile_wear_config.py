@@ -71,6 +71,7 @@ def test_first_limit_is_interpolated_linearly_between_the_steps_around_the_cross
     ("wheelset", "nominal_radius", 460.0, "0.46"),
     ("wear", "smoothing_length", 2.0, "0.002"),
     ("outer", "max_depth", 0.15, "0.00015"),
+    ("wheelset", "suspension_half_spacing", 1000.0, "1"),
 ])
 def test_a_length_given_in_mm_is_named_as_looking_like_mm(section, key, value, metres):
     data = _data()

@@ -250,20 +250,18 @@ def pinned_local_cluster(vehicle_workers: int = 1, geometry_name: str = "geometr
     """A cluster on this machine shaped like the pinned set-up (for tests, benchmarks and a
     try-out): one single-threaded worker process named ``geometry_name`` with the resource
     ``geometry``, and ``vehicle_workers`` named ``vehicle-0``, ... with ``vehicle_resource``."""
-    import logging
-
     import dask
     from distributed import Nanny, Scheduler, SpecCluster
 
-    from railwear.distributed.sweep import LOCAL_CLUSTER_CONFIG
+    from railwear.distributed.sweep import CLUSTER_LOG_LEVEL, LOCAL_CLUSTER_CONFIG
 
     def worker(name, resources):
         return {"cls": Nanny, "options": {"name": name, "nthreads": 1, "resources": resources,
-                                          "silence_logs": logging.ERROR}}
+                                          "silence_logs": CLUSTER_LOG_LEVEL}}
 
     spec = {geometry_name: worker(geometry_name, {"geometry": 1})}
     for i in range(vehicle_workers):
         spec[f"vehicle-{i}"] = worker(f"vehicle-{i}", {vehicle_resource: 1})
     with dask.config.set(LOCAL_CLUSTER_CONFIG):
         return SpecCluster(workers=spec, scheduler={"cls": Scheduler, "options": {"dashboard_address": "127.0.0.1:0"}},
-                           silence_logs=logging.ERROR)
+                           silence_logs=CLUSTER_LOG_LEVEL)

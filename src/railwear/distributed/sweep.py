@@ -326,6 +326,13 @@ QUIET_WORKERS = {"distributed.worker.profile.enabled": False, "distributed.admin
                  "distributed.worker.memory.monitor-interval": "1s"}
 LOCAL_CLUSTER_CONFIG = {**NANNY_ENVIRONMENT, **QUIET_WORKERS}
 
+# Log level of a local cluster's processes: CRITICAL, not ERROR, because a worker whose
+# heartbeat meets the scheduler already closing logs "Failed to communicate with scheduler
+# during heartbeat" with a traceback at ERROR level (seen twice in about 30 cluster shut-downs
+# on 2 cores, after runs that had ended well). railwear's tasks report their own failures as
+# results, and an exception in a task reaches the client, so nothing a user needs is lost.
+CLUSTER_LOG_LEVEL = logging.CRITICAL
+
 
 def local_cluster(workers: int | None = None, **kwargs):
     """A LocalCluster with one single-threaded worker process per core (or ``workers``), whose
@@ -337,7 +344,7 @@ def local_cluster(workers: int | None = None, **kwargs):
 
     with dask.config.set(LOCAL_CLUSTER_CONFIG):
         return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                            silence_logs=logging.ERROR, dashboard_address="127.0.0.1:0", **kwargs)
+                            silence_logs=CLUSTER_LOG_LEVEL, dashboard_address="127.0.0.1:0", **kwargs)
 
 
 def run_sweep(spec: SweepSpec, *, scheduler: str | None = None, workers: int | None = None,

@@ -421,9 +421,11 @@ def curving(
         if speed is not None and not (math.isfinite(speed) and speed > 0):
             raise _UserError(f"--speed {speed!r}: must be > 0 m/s")
         if not (math.isfinite(cant) and 0 <= cant <= 0.2):
-            raise _UserError(f"--cant {cant!r}: must be in [0, 0.2] m")
+            mm = " (it looks like mm: the unit is m, e.g. {:g})".format(cant / 1e3) if 0 <= cant / 1e3 <= 0.2 else ""
+            raise _UserError(f"--cant {cant!r}: must be in [0, 0.2] m{mm}")
         if radii[0] < 50.0:
-            raise _UserError(f"--radius {radius!r}: radii must be >= 50 m (got {radii[0]:g})")
+            km = f" (it looks like km: the unit is m, e.g. {radii[0] * 1e3:g})" if radii[0] * 1e3 >= 50.0 else ""
+            raise _UserError(f"--radius {radius!r}: radii must be >= 50 m (got {radii[0]:g}){km}")
         _out_dir(out)
         model = load_model(config, speed, parse_overrides(overrides))
     except (StabilityError, _UserError) as exc:

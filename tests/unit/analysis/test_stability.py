@@ -136,6 +136,8 @@ def test_write_stability_outputs(tmp_path):
     (["curving", "CONFIG", "--radius", "10:20:5"], "--radius"),
     (["curving", "CONFIG", "--cant", "0.5"], "--cant"),
     (["curving", "CONFIG", "--speed", "-3"], "--speed"),
+    (["curving", "CONFIG", "--radius", "0.3:5:0.1"], "(it looks like km: the unit is m, e.g. 300)"),
+    (["curving", "CONFIG", "--cant", "150"], "(it looks like mm: the unit is m, e.g. 0.15)"),
     (["stability", "CONFIG", "--set", "mass=3"], "--set"),
     (["stability", "CONFIG", "--linearisation", "cubic"], "--linearisation"),
 ])

@@ -19,6 +19,13 @@ def _data():
     return tomllib.loads(EXAMPLE.read_text())
 
 
+def _refusal(data: dict, source: str) -> str:
+    """The one-line message of the ConfigError that ``data`` (from ``source``) raises."""
+    with pytest.raises(ConfigError) as err:
+        build_profile_wear_config(data, source=source)
+    return str(err.value)
+
+
 def test_example_config_loads_and_round_trips_through_toml():
     cfg = load_profile_wear_config(EXAMPLE)
     assert [c.name for c in cfg.simulation_set.cases] == ["tangent-a", "tangent-b", "R1000-right", "R1000-left",
@@ -43,9 +50,7 @@ def test_example_config_loads_and_round_trips_through_toml():
 def test_bad_values_name_the_key_and_the_value(edit, words):
     data = _data()
     edit(data)
-    with pytest.raises(ConfigError) as err:
-        build_profile_wear_config(data, source="x.toml")
-    text = str(err.value)
+    text = _refusal(data, "x.toml")
     assert text.startswith("x.toml") and "\n" not in text
     for w in words:
         assert w in text, text
@@ -66,23 +71,6 @@ def test_first_limit_is_interpolated_linearly_between_the_steps_around_the_cross
     assert first_limit(entries[:2], cfg.outer) is None
 
 
-@pytest.mark.parametrize("section, key, value, metres", [
-    ("profiles", "gauge", 1435.0, "1.435"),
-    ("wheelset", "nominal_radius", 460.0, "0.46"),
-    ("wear", "smoothing_length", 2.0, "0.002"),
-    ("outer", "max_depth", 0.15, "0.00015"),
-    ("wheelset", "suspension_half_spacing", 1000.0, "1"),
-])
-def test_a_length_given_in_mm_is_named_as_looking_like_mm(section, key, value, metres):
-    data = _data()
-    data[section][key] = value
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    text = str(info.value)
-    assert "\n" not in text and f"'{section}.{key}'" in text
-    assert f"looks like mm: the unit is m, e.g. {metres})" in text
-
-
 @pytest.mark.parametrize("index, key, value, hint", [
     (2, "transition", 15000.0, "looks like mm: the unit is m, e.g. 15)"),
     (0, "speed", 160.0, "looks like km/h: the unit is m/s, e.g. 44.44)"),  # 160 km/h: inside 100 m/s
@@ -91,13 +79,16 @@ def test_a_length_given_in_mm_is_named_as_looking_like_mm(section, key, value, m
 def test_a_case_value_in_another_unit_is_named_as_looking_like_it(index, key, value, hint):
     data = _data()
     data["simulation_set"]["cases"][index][key] = value
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    text = str(info.value)
+    text = _refusal(data, "cfg.toml")
     assert "\n" not in text and f"'simulation_set.cases.{index}.{key}'" in text and hint in text
 
 
 @pytest.mark.parametrize("section, key, value, hint", [
+    ("profiles", "gauge", 1435.0, "looks like mm: the unit is m, e.g. 1.435)"),
+    ("wheelset", "nominal_radius", 460.0, "looks like mm: the unit is m, e.g. 0.46)"),
+    ("wear", "smoothing_length", 2.0, "looks like mm: the unit is m, e.g. 0.002)"),
+    ("outer", "max_depth", 0.15, "looks like mm: the unit is m, e.g. 0.00015)"),
+    ("wheelset", "suspension_half_spacing", 1000.0, "looks like mm: the unit is m, e.g. 1)"),
     ("wheelset", "axle_load", 110.0, "looks like kN: the unit is N, e.g. 1.1e+05)"),
     ("wheelset", "axle_load", 22.5, "looks like kN or t: the unit is N, e.g. 2.25e+04 (kN) or 2.206e+05 (t))"),
     ("wheelset", "mass", 1.813, "looks like t: the unit is kg, e.g. 1813)"),
@@ -107,16 +98,14 @@ def test_a_case_value_in_another_unit_is_named_as_looking_like_it(index, key, va
     ("wheelset", "nominal_radius", 0.92, "looks like a diameter: the unit is m (the radius), e.g. 0.46)"),
     ("wheelset", "nominal_radius", 920.0, "looks like a diameter in mm: the unit is m (the radius), e.g. 0.46)"),
 ])
-def test_a_load_mass_modulus_or_wheel_radius_in_another_unit_is_refused_and_named(section, key, value, hint):
-    """A 1.8-kg wheelset, steel of 210 Pa and a 0.92-m wheel radius (a 920-mm wheel's diameter)
-    were accepted before (and 110 or 22.5 N of axle load refused by the weight check only,
+def test_a_value_in_another_unit_is_refused_and_named(section, key, value, hint):
+    """A length in mm is named as looking like mm. A 1.8-kg wheelset, steel of 210 Pa and a
+    0.92-m wheel radius (a 920-mm wheel's diameter) were accepted before (and 110 or 22.5 N of axle load refused by the weight check only,
     without naming kN); the physical ranges (1-60 t of axle load, 100-10,000 kg of wheelset,
     1e10-1e12 Pa, radius 0.2-0.75 m) refuse them and the hint names what was typed."""
     data = _data()
     data.setdefault(section, {})[key] = value
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    text = str(info.value)
+    text = _refusal(data, "cfg.toml")
     assert "\n" not in text and f"'{section}.{key}'" in text and hint in text
 
 
@@ -124,9 +113,7 @@ def test_a_case_axle_load_below_the_wheelset_weight_is_refused():
     """[wheelset] axle_load has this check; a case's own axle_load replaced it unchecked."""
     data = _data()
     data["simulation_set"]["cases"][3]["axle_load"] = 1.5e4  # in range (1e4..6e5 N), below m g = 17,786 N
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    text = str(info.value)
+    text = _refusal(data, "cfg.toml")
     assert "\n" not in text and "simulation_set.cases.3.axle_load (15000.0 N, case 'R1000-left')" in text
     assert "m g = 17785.5 N" in text
 
@@ -135,9 +122,7 @@ def test_a_curve_case_at_a_speed_in_kmh_is_refused_naming_the_case():
     # R500-right (500 m, 100 mm cant) at 90 "m/s" meant as 90 km/h = 25 m/s: 15.55 m/s^2
     data = _data()
     data["simulation_set"]["cases"][4].update(speed=90.0)
-    with pytest.raises(ConfigError) as err:
-        build_profile_wear_config(data, source="x.toml")
-    text = str(err.value)
+    text = _refusal(data, "x.toml")
     assert text.startswith("x.toml: [simulation_set.cases.4]: case 'R500-right': speed 90 m/s in a 500-m curve")
     assert "15.5 m/s^2" in text and "it looks like km/h: the unit is m/s, e.g. 25" in text and "\n" not in text, text
 
@@ -147,9 +132,7 @@ def test_a_rail_inclination_given_as_the_n_of_1_to_n_is_named(value, hint):
     # 1:40 is 0.025; 0.5 is beyond the bound read either way (1/0.5 = 2), so it gets no hint
     data = _data()
     data["profiles"]["inclination"] = value
-    with pytest.raises(ConfigError) as err:
-        build_profile_wear_config(data, source="x.toml")
-    text = str(err.value)
+    text = _refusal(data, "x.toml")
     assert "profiles.inclination" in text and str(value) in text
     if hint is None:
         assert "1:n" not in text, text
@@ -162,9 +145,7 @@ def test_a_wear_law_parameter_is_checked_on_loading_not_in_the_run():
     # in one update exceeds max_depth" (rc 4), and a misspelt parameter with a traceback (rc 1)
     data = _data()
     data["wear"].update(law="archard", parameters={"hardness": 300.0, "k": 1e-4})
-    with pytest.raises(ConfigError) as err:
-        build_profile_wear_config(data, source="x.toml")
-    text = str(err.value)
+    text = _refusal(data, "x.toml")
     assert text.startswith("x.toml: [wear]: wear law 'archard': hardness = 300.0 is outside 5e+08..2e+10 Pa"), text
     assert "HB or HV" in text and "[wear.parameters]" in text and "\n" not in text
 
@@ -178,9 +159,7 @@ def test_a_wear_law_parameter_is_checked_on_loading_not_in_the_run():
 def test_a_moment_of_inertia_off_a_wheelsets_radius_of_gyration_is_refused(key, value, words):
     data = _data()
     data["wheelset"][key] = value
-    with pytest.raises(ConfigError) as err:
-        build_profile_wear_config(data, source="x.toml")
-    text = str(err.value)
+    text = _refusal(data, "x.toml")
     assert text.startswith(f"x.toml: [wheelset]: {key} = "), text
     for w in words:
         assert w in text, text
@@ -191,17 +170,15 @@ def test_a_moment_of_inertia_off_a_wheelsets_radius_of_gyration_is_refused(key, 
 def test_a_speed_beyond_any_reading_gets_no_unit_hint():
     data = _data()
     data["simulation_set"]["cases"][0]["speed"] = 900.0  # 250 m/s in km/h: still beyond 100 m/s
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    assert "'simulation_set.cases.0.speed'" in str(info.value) and "looks like" not in str(info.value)
+    text = _refusal(data, "cfg.toml")
+    assert "'simulation_set.cases.0.speed'" in text and "looks like" not in text
 
 
 def test_a_value_out_of_range_that_is_not_a_length_gets_no_mm_hint():
     data = _data()
     data["creep"]["friction"] = 4.0  # dimensionless: /1000 would be in range, but it is no length
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(data, source="cfg.toml")
-    assert "'creep.friction'" in str(info.value) and "mm" not in str(info.value)
+    text = _refusal(data, "cfg.toml")
+    assert "'creep.friction'" in text and "mm" not in text
 
 
 def test_a_curve_case_is_entered_over_its_transition():
@@ -261,6 +238,5 @@ def test_a_mirrored_csv_without_the_setting_names_the_config_key():
 
 
 def test_a_csv_unit_outside_the_list_is_rejected_naming_the_key():
-    with pytest.raises(ConfigError) as info:
-        build_profile_wear_config(_files("wheel_ok.csv", "rail_ok.csv", csv_unit="cm"), source="cfg.toml")
-    assert "'profiles.csv_unit'" in str(info.value) and "'cm'" in str(info.value)
+    text = _refusal(_files("wheel_ok.csv", "rail_ok.csv", csv_unit="cm"), "cfg.toml")
+    assert "'profiles.csv_unit'" in text and "'cm'" in text

@@ -67,9 +67,10 @@ def timing_map(record: list):
     return run
 
 
-def timed_run(config, map_cases, record: list) -> tuple[list[float], np.ndarray, list]:
+def timed_run(config, map_cases, record: list, **hooks) -> tuple[list[float], np.ndarray, list]:
     """Wall times [s] of steps 2..1+STEPS, the final worn depths of the four profiles [m], and
-    per timed step the entries ``map_cases`` appended to ``record`` (one per evaluation)."""
+    per timed step the entries ``map_cases`` appended to ``record`` (one per evaluation);
+    ``hooks`` (``geometry``, ``update``) go to :class:`ProfileWearRun`."""
     from railwear.evolution.profile_wear import ProfileWearRun
     from railwear.profiles.wear_state import PROFILE_NAMES, ProfilePairState
 
@@ -79,7 +80,7 @@ def timed_run(config, map_cases, record: list) -> tuple[list[float], np.ndarray,
         marks.append(time.perf_counter())
         counts.append(len(record))
 
-    run = ProfileWearRun(config, None, map_cases=map_cases, progress=progress)
+    run = ProfileWearRun(config, None, map_cases=map_cases, progress=progress, **hooks)
     end = run.run()
     if end.steps != 1 + STEPS:
         raise RuntimeError(f"the run ended early: {end.message}")
@@ -188,7 +189,8 @@ def decomposition(step_s: float, evaluations: list, workers: int) -> dict:
 class FreeGeometry:
     """The geometry side at no cost: the tables and measures of ``state`` computed once, then
     returned for every evaluation; with :meth:`update` (a no-op) the run's serial part is the
-    outer scheme and the journal entry only."""
+    outer scheme and the journal entry only (``run_executor(key, config, geometry=free,
+    update=free.update)``)."""
 
     def __init__(self, config, state):
         from railwear.evolution.profile_wear import tables_and_measures
@@ -203,29 +205,12 @@ class FreeGeometry:
         return state
 
 
-def free_geometry_run(workers: int, config, free: FreeGeometry) -> list[float]:
-    """Wall times [s] of steps 2..1+STEPS on a new ``workers``-worker LocalCluster with the
-    geometry side free (:class:`FreeGeometry`)."""
-    from distributed import Client
-
-    from railwear.distributed.sweep import local_cluster
-    from railwear.evolution.profile_wear import ProfileWearRun, dask_map
-
-    marks: list = []
-    with local_cluster(workers) as cluster, Client(cluster) as client:
-        run = ProfileWearRun(config, None, map_cases=dask_map(client), progress=lambda *_: marks.append(time.perf_counter()),
-                             geometry=free, update=free.update)
-        end = run.run()
-    if end.steps != 1 + STEPS:
-        raise RuntimeError(f"the free-geometry run ended early: {end.message}")
-    return list(np.diff(marks))
-
-
-def run_executor(key: str, config) -> tuple[list[float], np.ndarray, list]:
-    """One :func:`timed_run` of ``key`` ('serial', 'dask-1', 'dask-2'); per timed step the
-    evaluations are case times [s] (serial) or (wall [s], busy time of each worker [s]) (Dask).
-    Each Dask run gets a new cluster that lives for that run only: no idle cluster shares the
-    machine with the timed one (an idle LocalCluster takes ~10 % of a core)."""
+def run_executor(key: str, config, **hooks) -> tuple[list[float], np.ndarray, list]:
+    """One :func:`timed_run` of ``key`` ('serial', 'dask-1', 'dask-2'), with ``hooks`` (e.g.
+    those of :class:`FreeGeometry`); per timed step the evaluations are case times [s] (serial)
+    or (wall [s], busy time of each worker [s]) (Dask). Each Dask run gets a new cluster that
+    lives for that run only: no idle cluster shares the machine with the timed one (an idle
+    LocalCluster takes ~10 % of a core)."""
     from distributed import Client
 
     from railwear.distributed.sweep import local_cluster
@@ -233,9 +218,9 @@ def run_executor(key: str, config) -> tuple[list[float], np.ndarray, list]:
 
     record: list = []
     if key == "serial":
-        return timed_run(config, timing_map(record), record)
+        return timed_run(config, timing_map(record), record, **hooks)
     with local_cluster(int(key[-1])) as cluster, Client(cluster) as client:
-        return timed_run(config, recording_map(dask_map(client), record), record)
+        return timed_run(config, recording_map(dask_map(client), record), record, **hooks)
 
 
 def main() -> None:
@@ -291,7 +276,7 @@ def main() -> None:
     free_best = {1: np.inf, 2: np.inf}
     for _ in range(FREE_REPEATS):  # in turns, as above
         for w in free_best:
-            free_best[w] = min(free_best[w], *free_geometry_run(w, config, free))
+            free_best[w] = min(free_best[w], *run_executor(f"dask-{w}", config, geometry=free, update=free.update)[0])
     f1, f2 = free_best[1], free_best[2]
     allowed = (f1 - TARGET_SPEEDUP * f2) / (TARGET_SPEEDUP - 1.0)
     print(f"  with the geometry side free (the new profiles' tables reused, the update a no-op): 1 worker {f1:.3f} s, "

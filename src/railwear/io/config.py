@@ -252,16 +252,21 @@ _UNIT_SLIPS = {"[m]": [("mm", "m", 1000.0)], "[m/s]": [("km/h", "m/s", 3.6)], "[
                "[N]": [("kN", "N", 1e-3), ("t", "N", 1.0 / 9806.65)], "[Pa]": [("GPa", "Pa", 1e-9), ("MPa", "Pa", 1e-6)]}
 
 
+def _numeric_bound_error(model, error: dict):
+    """(value, FieldInfo) of an error that is a number beyond its field's bounds, else (value, None)."""
+    value = error.get("input")
+    if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return value, None
+    return value, _field_info(model, error["loc"])
+
+
 def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
     """The (typed unit, SI unit, factor) under which a value beyond its field's bounds would
     meet them in the SI unit of the field's description (160 km/h for 44.4 m/s; -70 mm for
     -0.070 m; 110 kN for 1.1e5 N, 22.5 kN or t for 2.25e4 or 2.21e5 N; 210 GPa for 2.1e11 Pa), or
     else under the field's own ``json_schema_extra["unit_slips"]`` (a wheel diameter given for
     its radius)."""
-    value = error.get("input")
-    if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)):
-        return []
-    info = _field_info(model, error["loc"])
+    value, info = _numeric_bound_error(model, error)
     if info is None:
         return []
     description = (info.description or "").rstrip()
@@ -277,12 +282,9 @@ def _unit_slips(model, error: dict) -> list[tuple[str, str, float]]:
 def _reads_as_ratio_denominator(model, error: dict) -> bool:
     """True if the field takes a ratio (``json_schema_extra["ratio"]``, e.g. a rail inclination
     1:40 = 0.025) and the value beyond its bounds, read as the n of 1:n, would meet them."""
-    value = error.get("input")
-    if error["type"] not in _BOUND_ERRORS or isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 1:
-        return False
-    info = _field_info(model, error["loc"])
+    value, info = _numeric_bound_error(model, error)
     extra = info.json_schema_extra if info is not None else None
-    return isinstance(extra, dict) and bool(extra.get("ratio")) and _within_bounds(1.0 / value, info)
+    return isinstance(extra, dict) and bool(extra.get("ratio")) and value > 1 and _within_bounds(1.0 / value, info)
 
 
 def _describe(error: dict, source: str) -> str:

@@ -65,7 +65,9 @@ def simulate_command(
     _positive(duration, "--duration", "s")
     _positive(output_step, "--output-step", "s")
     if speed > 200:
-        hint = f" (it looks like km/h: the unit is m/s, e.g. {speed / 3.6:.4g})" if speed / 3.6 <= 200 else ""
+        from railwear.track.curves import KMH
+
+        hint = f" (it looks like km/h: the unit is m/s, e.g. {speed / KMH:.4g})" if speed / KMH <= 200 else ""
         _fail(f"--speed = {speed!r} is not allowed: at most 200 m/s{hint}")  # simulation.speed: checked on loading
     if cfg.track.kind == "curve":
         from railwear.track.curves import curve_speed_problem

@@ -6,8 +6,8 @@ A model joins by registering in railwear.models.registry and providing
 - the declared layout: records, contacts and events consistent with ``n_aux``;
 - the compiled right-hand side against the model's plain-numpy reference of the same
   equations (``rhs_reference``), at every state of every case;
-- the kernel writes all ``n_aux`` aux entries and nothing beyond them (guard entries; and
-  in a subprocess with NUMBA_BOUNDSCHECK=1, where a too-small aux array must raise);
+- the kernel writes all ``n_aux`` aux entries and nothing beyond them (guard entries; and,
+  in `make test-boundscheck` with NUMBA_BOUNDSCHECK=1, a too-small aux array must raise);
 - the integrator sizes its stage records from the model: a short chunk runs under
   NUMBA_BOUNDSCHECK=1 as well;
 - the state round trip of checkpoints and exchange files (``state_to_dict``/``state_from_dict``);
@@ -141,44 +141,54 @@ def test_a_short_chunk_runs_and_reports_its_outcome(name, case):
     assert np.all(np.isfinite(y))
 
 
-BOUNDSCHECK_SCRIPT = textwrap.dedent("""
+@pytest.mark.skipif(os.environ.get("NUMBA_BOUNDSCHECK") != "1",
+                    reason="runs in `make test-boundscheck` (NUMBA_BOUNDSCHECK=1, its own numba cache), which CI runs")
+@pytest.mark.parametrize("registered", registered_models(), ids=lambda registered: registered.name)
+def test_a_too_small_aux_is_an_index_error_and_a_chunk_runs_under_numba_boundscheck(registered):
+    """With NUMBA_BOUNDSCHECK=1 an out-of-bounds aux write must raise, so a kernel that writes
+    past ``n_aux`` cannot pass the conformance suite; the integrator's stage records, sized
+    from the model, must not. (In-process: the boundscheck session compiles every kernel into
+    its own cache once; a subprocess with a fresh cache here took 2-5 minutes of the default
+    suite for the same check.)"""
+    case = registered.model_class.conformance_cases()[0]
+    model, surface, y = case.model, case.surface, np.asarray(case.states[0], dtype=np.float64)
+    kernel = point_kernel(model.model_id)
+    params = model.parameter_array()
+    dydt = np.empty(model.n_state)
+    kernel(case.t, y, params, surface.kind, surface.coefficients, dydt, np.empty(model.n_aux))
+    with pytest.raises(IndexError):
+        kernel(case.t, y, params, surface.kind, surface.coefficients, dydt, np.empty(model.n_aux - 1))
+    result = advance(model, surface, y.copy(), 0.0, InnerSettings(), t_stop=0.005,
+                     energy_bins=np.zeros(surface.values.size))
+    assert not result.outcome.is_failure, result.message
+
+
+CACHE_HOOK_SCRIPT = textwrap.dedent("""
     import numpy as np
     from railwear.integrate.inner import InnerSettings, advance, kernels_cached
     from railwear.models.kernels import point_kernel
     from railwear.models.registry import registered_models
 
-    for registered in registered_models():
-        case = registered.model_class.conformance_cases()[0]
-        model, surface, y = case.model, case.surface, np.asarray(case.states[0], dtype=np.float64)
-        kernel = point_kernel(model.model_id)
-        params = model.parameter_array()
-        dydt = np.empty(model.n_state)
-        kernel(case.t, y, params, surface.kind, surface.coefficients, dydt, np.empty(model.n_aux))
-        try:
-            kernel(case.t, y, params, surface.kind, surface.coefficients, dydt, np.empty(model.n_aux - 1))
-        except IndexError:
-            print(registered.name, "too-small aux detected")
-        else:
-            print(registered.name, "too-small aux NOT detected")
-        cached_before = kernels_cached(model.model_id, surface.kind)
-        result = advance(model, surface, y.copy(), 0.0, InnerSettings(), t_stop=0.005,
-                         energy_bins=np.zeros(surface.values.size))
-        print(registered.name, "chunk", result.outcome.status.value)
-        print(registered.name, "cached before", cached_before, "after", kernels_cached(model.model_id, surface.kind))
+    registered = next(r for r in registered_models() if r.name == "disk")
+    case = registered.model_class.conformance_cases()[0]
+    model, surface, y = case.model, case.surface, np.asarray(case.states[0], dtype=np.float64)
+    cached_before = kernels_cached(model.model_id, surface.kind)
+    point_kernel(model.model_id)(case.t, y, model.parameter_array(), surface.kind, surface.coefficients,
+                                 np.empty(model.n_state), np.empty(model.n_aux))
+    result = advance(model, surface, y.copy(), 0.0, InnerSettings(), t_stop=0.005,
+                     energy_bins=np.zeros(surface.values.size))
+    print("chunk", result.outcome.status.value)
+    print("cached before", cached_before, "after", kernels_cached(model.model_id, surface.kind))
 """)
 
 
-def test_kernels_and_integrator_under_numba_boundscheck(tmp_path):
-    """Out-of-bounds aux writes are an error with NUMBA_BOUNDSCHECK=1 (own cache: a cached
-    kernel compiled without bounds checks would be reused silently)."""
-    if os.environ.get("NUMBA_BOUNDSCHECK") == "1":
-        pytest.skip("this whole session runs with NUMBA_BOUNDSCHECK=1 already")
-    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
-    completed = subprocess.run([sys.executable, "-c", BOUNDSCHECK_SCRIPT], env=env, capture_output=True, text=True,
+def test_the_compile_notice_hook_sees_an_empty_cache_fill(tmp_path):
+    """``kernels_cached`` (the progress bar's "compiling kernels" notice) is False on an
+    empty numba cache and True once a point evaluation and a chunk have run: the disk model (the cheapest to compile)
+    in a subprocess with a cache of its own."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    completed = subprocess.run([sys.executable, "-c", CACHE_HOOK_SCRIPT], env=env, capture_output=True, text=True,
                                timeout=600)
     assert completed.returncode == 0, completed.stderr
-    for registered in registered_models():
-        assert f"{registered.name} too-small aux detected" in completed.stdout, completed.stdout
-        assert f"{registered.name} chunk " in completed.stdout and "failure" not in completed.stdout, completed.stdout
-        # The progress bar's hook: an empty cache holds nothing, a run fills it.
-        assert f"{registered.name} cached before False after True" in completed.stdout, completed.stdout
+    assert "chunk " in completed.stdout and "failure" not in completed.stdout, completed.stdout
+    assert "cached before False after True" in completed.stdout, completed.stdout

@@ -28,7 +28,8 @@ _COMMAND_MODULES = [
     "railwear.distributed.commands",  # sweep, sweep-study, cosim vehicle/driver
     "railwear.geometry.commands",  # geometry, conicity, geometry-figures
     "railwear.studies.commands",  # study fourier, growth-spectrum, polygonisation-map, ...
-    "railwear.wheelset.commands",  # wheelset simulate (the wheelset group)
+    "railwear.wheelset.commands",  # wheelset stability, simulate, bifurcation, curving (railwear.analysis.commands)
+    "railwear.vehicle.commands",  # vehicle stability, simulate, bifurcation, curving (railwear.analysis.commands)
     "railwear.profile_wear.commands",  # profile-wear, profile-wear-plot
 ]
 

@@ -45,7 +45,7 @@ def test_serial_sweep_brackets_the_linear_critical_speed():
 
 def test_dask_sweep_equals_serial():
     speeds = np.array([35.0, 50.0])
-    from railwear.wheelset.analysis_commands import run_on_dask
+    from railwear.analysis.commands import run_on_dask
 
     serial = run_bifurcation(MODEL, speeds, SETTINGS)
     dask = run_on_dask(MODEL, speeds, SETTINGS, workers=1)
@@ -96,7 +96,7 @@ def test_sweep_on_an_existing_scheduler_equals_serial():
 
     from railwear.distributed.sweep import local_cluster
 
-    from railwear.wheelset.analysis_commands import run_on_dask
+    from railwear.analysis.commands import run_on_dask
 
     speeds = np.array([50.0])
     serial = run_bifurcation(MODEL, speeds, SETTINGS)

@@ -116,9 +116,10 @@ def test_write_stability_outputs(tmp_path):
     import csv
     import json
 
-    from railwear.wheelset.analysis_commands import write_stability
+    from railwear.analysis.commands import write_stability
+    from railwear.wheelset.analysis_adapter import WHEELSET
 
-    write_stability(ReferenceWheelset(BASE), np.arange(5.0, 100.0, 5.0), tmp_path, 1e-5)
+    write_stability(WHEELSET, ReferenceWheelset(BASE), np.arange(5.0, 100.0, 5.0), tmp_path, 1e-5)
     with (tmp_path / "stability.csv").open() as handle:
         rows = list(csv.reader(handle))
     assert rows[0] == ["speed_m_s", "max_real_part_1_s", "frequency_hz"] and len(rows) == 20

@@ -58,8 +58,8 @@ def test_bad_config_key_exit_2(tmp_path):
 def test_help_shows_units():
     result = runner.invoke(app, ["wheelset", "simulate", "--help"])
     assert result.exit_code == 0
-    text = " ".join(result.output.split())
-    for unit in ("in m/s", "in s", "in m"):
+    text = "".join(ch for ch in result.output if not ch.isspace() and ch not in "│")  # undo rich's wrapping
+    for unit in ("V(m/s;", "time(s;", "samples(s;", "wheelset(m;"):  # --speed, --duration, --output-step, --initial-lateral
         assert unit in text
 
 

@@ -233,7 +233,8 @@ def test_curving_off_the_tables_exits_4_naming_the_radius(tmp_path):
                      "--no-progress")
     assert result.exit_code == 4, result.output
     line = _one_line(result)
-    assert "R 300 m" in line and "5000" not in line.split("results kept")[0]
+    assert "1 of 2 radii" in line and "R = 300 m: off the contact tables" in line and "not valid" in line
+    assert "5000" not in line.split("results in")[0]
     assert (out / "curving.csv").exists() and (out / "summary.json").exists()
 
 

@@ -58,6 +58,7 @@ class Analyses(Protocol):
     default_radii: str | None  # curving's default --radius (None: the option is required)
     curving_speed_bounded: bool  # curving refuses a speed beyond the unbalanced-acceleration bound in its tightest radius
     help: dict  # the help text of each command: {"stability": ..., "simulate": ..., ...}
+    event_stop_not_valid: bool  # simulate: a run stopped by a model event (Nadal, Y/Q, off_table) exits 4
 
     def check(self, data: dict, config: Path, command: str) -> None: ...  # the file is this model's (ConfigError)
 
@@ -467,14 +468,15 @@ def _simulate_command(adapter: Analyses):
                    "event_time_s": ds.attrs["event_time_s"] if event else None,
                    "max_abs_lateral_displacement_m": amplitude, **record}
         write_json(summary_path, summary)
-        if outcome == "event":
+        if outcome == "event" and adapter.event_stop_not_valid:
             _say(group, "simulate", f"stopped by the event {ds.attrs['message'] or ds.attrs['event_name']}, before "
                  f"the end at {duration:g} s; results kept in {path}", RESULT_NOT_VALID)
         if ds["time"].size < 2 or not simulated > 0:
             _say(group, "simulate", f"the run covers no time ({ds.attrs['message']}); results kept in {path}",
                  RESULT_NOT_VALID)
-        typer.echo(f"{group} simulate: V = {v:g} m/s, {simulated:g} s simulated, outcome {outcome}, "
-                   f"max |y| = {amplitude * 1e3:.3f} mm -> {path}")
+        typer.echo(f"{group} simulate: V = {v:g} m/s, {simulated:g} s simulated, outcome {outcome}"
+                   + (f" ({ds.attrs['event_name']} at t = {ds.attrs['event_time_s']:.4g} s)" if event else "")
+                   + f", max |y| = {amplitude * 1e3:.3f} mm -> {path}")
 
     return simulate
 

@@ -59,6 +59,8 @@ class VehicleAnalyses:
     # a radius and speed beyond the unbalanced-acceleration bound (track.curves, EN 13803) is a
     # mistake (km/h given as m/s), refused before the solver runs
     curving_speed_bounded = True
+    # a vehicle run stopped by an event is short of the duration asked for: exit 4, results kept
+    event_stop_not_valid = True
     help = HELP
     bifurcation_columns = (("max_abs_lateral_large_m", "large", "max_abs_lateral"),
                            ("max_abs_lateral_small_m", "small", "max_abs_lateral"))

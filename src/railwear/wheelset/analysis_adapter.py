@@ -23,8 +23,8 @@ HELP = {
         "Time simulation of the wheelset: results.nc (lateral_displacement in m, yaw_angle in rad on time in s, "
         "contact positions, normal and creep forces, creepages, frictional power per contact, Y/Q; units in "
         "attrs), summary.json (the outcome, the config as run with the --set overrides) and figures.\n\n"
-        "A run that stops on an event or covers no time exits 4 (results kept); one whose integration failed "
-        "exits 4 with results.nc kept and no summary.json."),
+        "A run whose integration failed exits 4 (results.nc kept, no summary.json); one that covers no time "
+        "exits 4 (results kept)."),
     "bifurcation": (
         "Limit-cycle amplitude vs speed from a large and a small disturbance (a Dask sweep, one task per speed).\n\n"
         "Writes DIR/bifurcation.csv (speed, amplitude in m from the large and from the small disturbance), "
@@ -52,6 +52,9 @@ class WheelsetAnalyses:
     # the single wheelset's curving is a scan over radii at one speed into flange contact on purpose
     # (the default 250 ... 5000 m at the textbook's 60 m/s): no bound on the unbalanced acceleration
     curving_speed_bounded = False
+    # a wheelset run stopped by an event (wheel unloading, Nadal, Y/Q, off the tables) is a result:
+    # summary.json names the event and its time (docs/wheelset.md, the analyses)
+    event_stop_not_valid = False
     help = HELP
     bifurcation_columns = ()
     bifurcation_entries: dict = {}

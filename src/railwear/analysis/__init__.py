@@ -1,1 +1,3 @@
-"""Post-processing: dominant orders, spectra, migration, conicity."""
+"""Post-processing and analyses: dominant orders, spectra, migration, conicity, stability,
+bifurcation, curving; ``commands`` the analysis commands of every model (``railwear wheelset|vehicle
+stability|simulate|bifurcation|curving``)."""

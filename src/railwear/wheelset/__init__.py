@@ -2,9 +2,9 @@
 
 ``model`` (``WheelsetModel``, tables, tracks), ``config`` (the run config and its
 sections), ``simulate`` (time simulation through the compiled inner integrator),
-``reference`` (the plain-numpy equations for the conformance suite), ``figures``, and the
-CLI modules ``commands`` (``railwear wheelset simulate``) and ``analysis_commands``
-(``stability``, ``bifurcation``, ``curving``). Its compiled right-hand side is
+``reference`` (the plain-numpy equations for the conformance suite), ``figures``,
+``analysis_adapter`` (what the shared analysis commands of ``railwear.analysis.commands`` need
+of the wheelset) and ``commands`` (the ``railwear wheelset`` group). Its compiled right-hand side is
 ``railwear.models.wheelset_kernel``; this package sits above ``models``, ``geometry``,
 ``io`` and ``integrate``, which it combines.
 """

@@ -15,7 +15,7 @@ on stderr naming the option, file, key or value and what is allowed, exit code 2
 written. A result that is not valid (a run that fails, stops on an event or covers no time; a
 linearisation that is not finite; a hunting run off the contact tables or too short to
 classify; a curve radius not converged or off the tables) is one line on stderr, exit code 4,
-the results kept. Files are written to a temporary name and renamed, so an earlier result is
+the results kept (and listed on stdout, as after a valid run). Files are written to a temporary name and renamed, so an earlier result is
 never left half overwritten.
 """
 
@@ -626,6 +626,10 @@ def _bifurcation_command(adapter: Analyses):
             return
         paths = write_bifurcation(adapter, result, out, title=config.stem, linear_critical_speed=linear,
                                   record=adapter.record(config, run_config, list(overrides or [])))
+        for path in paths:
+            typer.echo(f"wrote {path}")
+        vnl = result.nonlinear_critical_speed
+        typer.echo("no sustained limit cycle over the range" if vnl is None else f"nonlinear critical speed {vnl:.3f} m/s")
         invalid = result.invalid_runs
         if invalid:
             first = invalid[0]
@@ -633,10 +637,6 @@ def _bifurcation_command(adapter: Analyses):
             _say(group, "bifurcation", f"{len(invalid)} of {2 * len(values)} runs measured no motion of the model "
                  f"({states}; first at {first['speed_m_s']:g} m/s from the {first['start']} disturbance); "
                  f"results in {out}, not valid", RESULT_NOT_VALID)
-        for path in paths:
-            typer.echo(f"wrote {path}")
-        vnl = result.nonlinear_critical_speed
-        typer.echo("no sustained limit cycle over the range" if vnl is None else f"nonlinear critical speed {vnl:.3f} m/s")
 
     return bifurcation
 
@@ -710,13 +710,13 @@ def _curving_command(adapter: Analyses):
             return
         paths = write_curving(result, out, title=f"{config.stem}, V = {v:g} m/s, cant {1e3 * cant:g} mm",
                               record=adapter.record(config, run_config, list(overrides or [])))
+        for path in paths:
+            typer.echo(f"wrote {path}")
         invalid = result[4]
         if invalid:
             r, problem = invalid[0]
             _say(group, "curving", f"{len(invalid)} of {len(radii)} radii have no valid steady state (first "
                  f"R = {r:g} m: {problem}); results in {out}, not valid", RESULT_NOT_VALID)
-        for path in paths:
-            typer.echo(f"wrote {path}")
 
     return curving
 

@@ -24,6 +24,8 @@ COMMANDS = [["run"], ["plot"], ["sweep"], ["sweep-study"], ["cosim", "vehicle"],
 STUDIES = ["fourier", "collection-window", "random-ground", "growth-spectrum", "polygonisation-map",
            "high-speed", "lateral", "curvature-flow"]
 COMMANDS += [["study", name] for name in STUDIES]
+COMMANDS += [[model, name] for model in ("wheelset", "vehicle") for name in ("stability", "simulate", "bifurcation",
+                                                                              "curving")]
 
 
 def _command(path: list[str]):

@@ -33,9 +33,12 @@ def _invoke(*args):
 
 
 def _one_line(result) -> str:
-    lines = result.output.strip().splitlines()
+    """The one line on stderr (an invalid result still lists the files it kept on stdout)."""
+    lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.output
     assert "Traceback" not in result.output
+    if result.exit_code == 2:
+        assert not result.stdout.strip(), result.output  # a mistake: nothing else said
     return lines[0]
 
 

@@ -12,11 +12,12 @@ has the attributes and methods of :class:`Analyses`.
 
 Every command checks everything it is given before it writes anything: a mistake is one line
 on stderr naming the option, file, key or value and what is allowed, exit code 2, nothing
-written. A result that is not valid (a run that fails, stops on an event or covers no time; a
-linearisation that is not finite; a hunting run off the contact tables or too short to
-classify; a curve radius not converged or off the tables) is one line on stderr, exit code 4,
-the results kept (and listed on stdout, as after a valid run). Files are written to a temporary name and renamed, so an earlier result is
-never left half overwritten.
+written. A result that is not valid (a run that fails or covers no time, or, for a model whose
+adapter says so, stops on an event; a linearisation that is not finite; a hunting run off the
+contact tables or too short to classify; a curve radius not converged or off the tables) is one
+line on stderr, exit code 4, the results kept (and listed on stdout, as after a valid run).
+Files are written to a temporary name and renamed, so an earlier result is never left half
+overwritten.
 """
 
 from __future__ import annotations

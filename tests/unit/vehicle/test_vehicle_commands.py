@@ -33,9 +33,12 @@ def _invoke(*args):
 
 
 def _one_line(result) -> str:
-    lines = result.output.strip().splitlines()
+    """The one line on stderr (an invalid result still lists the files it kept on stdout)."""
+    lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.output
     assert "Traceback" not in result.output
+    if result.exit_code == 2:
+        assert not result.stdout.strip(), result.output  # a mistake: nothing else said
     return lines[0]
 
 
@@ -233,7 +236,8 @@ def test_curving_off_the_tables_exits_4_naming_the_radius(tmp_path):
                      "--no-progress")
     assert result.exit_code == 4, result.output
     line = _one_line(result)
-    assert "R 300 m" in line and "5000" not in line.split("results kept")[0]
+    assert "1 of 2 radii" in line and "R = 300 m: off the contact tables" in line and "not valid" in line
+    assert "5000" not in line.split("results in")[0]
     assert (out / "curving.csv").exists() and (out / "summary.json").exists()
 
 

@@ -191,7 +191,7 @@ def bench_sweep() -> None:
     from executors import start_executors
 
     from railwear.analysis.bifurcation import BifurcationSettings, speed_case, warm_up
-    from railwear.wheelset.analysis_commands import run_on_client
+    from railwear.analysis.commands import run_on_client
 
     # The soft suspension: the sweep crosses the critical speed (~56 m/s) into flange hunting, as
     # a real bifurcation diagram does; with the shipped stiff suspension every run decays in a

@@ -84,7 +84,7 @@ def main() -> None:
         target = TARGETS[bogies]
         verdict = "met" if rate["wall"] >= target else ("met by CPU time" if rate["cpu"] >= target else "MISSED")
         print(f"vehicle, {bogies} bogie(s), coach on tangent with ORE low irregularities, 40 m/s, {contact} contact, "
-              f"Polach, rtol {m.config.inner.rtol:g}:")
+              f"Polach, rtol {m.config.inner.rtol:g}, atol {m.config.inner.atol:g} of each state's scale:")
         print(f"  compiled integrator: {rate['wall']:.2f} simulated s per wall s ({rate['cpu']:.2f} per CPU s); "
               f"target >= {target:g}: {verdict} (ratio {rate['wall'] / target:.3f}, by CPU time "
               f"{rate['cpu'] / target:.3f}); {rate['accepted']} accepted, "

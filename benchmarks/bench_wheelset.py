@@ -153,7 +153,8 @@ def bench_single(speed: float) -> None:
     for label, suspension, simulated, reference_time, target in scenarios:
         polach = model_with({"creep": {"law": "polach"}}, speed, suspension)
         print(f"wheelset S1002/UIC60 1:40, Polach, table lookups, V = {speed:g} m/s, {label} "
-              f"({polach.config.inner.method}, rtol {polach.config.inner.rtol:g}):")
+              f"({polach.config.inner.method}, rtol {polach.config.inner.rtol:g}, atol {polach.config.inner.atol:g} of "
+              f"each state's scale):")
         rate = compiled_rate(polach, simulated)
         reference = scipy_rate(polach, reference_time)
         verdict = "met" if rate["wall"] >= target else ("met by CPU time" if rate["cpu"] >= target else "MISSED")

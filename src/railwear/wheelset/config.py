@@ -327,9 +327,21 @@ class EventsSection(_Section):
 
 class WheelsetInnerSection(InnerSettings):
     """[inner]: railwear's inner-integrator settings (:class:`railwear.integrate.inner.InnerSettings`)
-    with the wheelset's default relative tolerance."""
+    with the wheelset's and the vehicle's default tolerances.
 
-    rtol: float = Field(1e-7, gt=0, lt=1, allow_inf_nan=False, description="relative tolerance")
+    The error norm is a physical one: ``atol`` is a fraction of each state's scale (the model's
+    ``absolute_tolerance_scale``: 1 mm, 1 mrad, their rates at a 20-m wavelength, 1e-3 V/r0 for
+    a spin-rate perturbation, i.e. the states that change a creepage by about 1e-3), so the
+    default 1e-4 asks for 0.1 um, 0.1 urad and a creepage of about 1e-7 per step; ``rtol``
+    1e-6 only acts on a state above 100 scales. Measured against DOP853 at rtol 1e-12
+    (docs/wheelset.md, "Speed"): the limit cycle's amplitude to 1e-5 and its frictional
+    power to 5e-4 in flange-contact hunting (before: rtol 1e-7 with atol 1e-9, which made
+    the tolerance 1e-7 of the state itself and 1e-12 m near zero)."""
+
+    rtol: float = Field(1e-6, gt=0, lt=1, allow_inf_nan=False, description="relative tolerance")
+    atol: float = Field(1e-4, gt=0, allow_inf_nan=False,
+                        description="absolute tolerance as a fraction of each state's physical scale "
+                                    "(the model's absolute_tolerance_scale)")
 
 
 class SimulationSection(_Section):

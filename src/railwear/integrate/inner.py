@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -116,12 +117,20 @@ def advance(
     velocity) of the model's phase portrait.
     """
     tableau = get_tableau(settings.method)
+    diagnostics = inner_kernel.new_diagnostics() if diagnostics is None else diagnostics
+    h_max = float(model.max_step_hint)
+    if tableau.adaptive and math.isfinite(t_stop) and (t_stop - t) > h_max * settings.max_steps:
+        # even at the model's largest stable step the chunk needs more than max_steps steps: fail
+        # now with TOO_MANY_STEPS rather than after max_steps of them (a speed of 1e-9 m/s gives a
+        # step bound of 2e-13 s: 50 s of CPU for a result known at the start)
+        status = inner_kernel.TOO_MANY_STEPS
+        return ChunkResult(float(t), float(step if step is not None else settings.step), status, int(trace_count),
+                           diagnostics, chunk_outcome(model, status, float(t), diagnostics))
     if energy_bins is None:
         energy_bins_arg, collect = np.zeros(1), False
     else:
         energy_bins_arg, collect = energy_bins, True
     trace_arg = np.zeros((0, 3)) if trace is None else trace
-    diagnostics = inner_kernel.new_diagnostics() if diagnostics is None else diagnostics
     atol = settings.atol * model.absolute_tolerance_scale
     params = model.parameter_array() if params is None else params
     t_new, h_next, status, count = inner_kernel.integrate_chunk(
@@ -140,7 +149,7 @@ def advance(
         float(settings.rtol),
         atol,
         int(settings.max_steps),
-        float(model.max_step_hint),
+        h_max,
         energy_bins_arg,
         collect,
         trace_arg,

@@ -165,3 +165,25 @@ def test_pi_step_control_in_flange_contact_hunting():
         assert result.outcome.is_converged
         error = np.abs(ours - reference) / scale
         assert np.all(error < bound), (rtol, error)
+
+
+def test_a_chunk_that_cannot_end_within_max_steps_fails_at_once():
+    """At 1e-9 m/s the textbook wheelset's creep damping bounds the step to 2.2e-13 s
+    (``max_step_hint``): a chunk of 2 ms needs 9e9 steps even at that bound, more than
+    ``max_steps``; it fails with TOO_MANY_STEPS before integrating (it took 1e7 steps, 50 s,
+    once the tolerances let such steps pass), the state untouched."""
+    from pathlib import Path
+
+    from railwear.wheelset.config import load_wheelset_config
+    from railwear.wheelset.model import WheelsetModel
+
+    config = load_wheelset_config(Path(__file__).resolve().parents[3] / "configs" / "wheelset_textbook.toml")
+    model = WheelsetModel.from_config(config, speed=1e-9)
+    settings = InnerSettings(rtol=1e-6, atol=1e-4, step=1e-4, max_steps=10**7)
+    assert 0.002 > model.max_step_hint * settings.max_steps
+    y = model.initial_state()
+    before = y.copy()
+    result = advance(model, model.surface, y, 0.0, settings, t_stop=0.002)
+    assert result.status == inner_kernel.TOO_MANY_STEPS and result.outcome.is_failure
+    assert result.t == 0.0 and np.array_equal(y, before)
+    assert result.diagnostics[inner_kernel.D_EVALUATIONS] == 0

@@ -57,10 +57,13 @@ def test_bifurcation_with_runs_off_the_tables_exits_4(runner, tmp_path):
 
 
 def test_curving_off_the_tables_exits_4(runner, tmp_path):
-    """At 72 m/s in a 300-m curve (1.73 m/s^2 uncompensated) the solution shifted 20 mm, beyond
-    the 12-mm tables, and was reported converged with exit 0."""
+    """At 72 m/s in a 300-m curve (17 m/s^2 uncompensated) the solution shifted 20 mm, beyond
+    the 12-mm tables, and was reported converged with exit 0. Since the physically scaled inner
+    tolerances (rtol 1e-6, atol 1e-4) the settling run at 72 m/s ends near the inner wheel's
+    lift-off (6.26 mm) instead, where a steady state inside the tables exists (outer Y/Q 1.43);
+    at 85 m/s (24 m/s^2) both radii are off the tables (30 and 15 mm) with either tolerance."""
     out = tmp_path / "out"
-    line = error_line(runner.invoke(app, ["wheelset", "curving", str(S1002), "--radius", "300,500", "--speed", "72",
+    line = error_line(runner.invoke(app, ["wheelset", "curving", str(S1002), "--radius", "300,500", "--speed", "85",
                                           "--out", str(out), "--no-progress"]), code=4)
     assert "R = 300 m" in line and "beyond the tables' +-12 mm" in line and "not valid" in line
     summary = json.loads((out / "summary.json").read_text())

@@ -15,6 +15,11 @@ from railwear.strict_values import STRICT_SECTION
 from railwear.outcome import Outcome
 
 
+# A chunk bounded by time alone (no target angle) that needs more than this many times max_steps
+# steps at the model's largest stable step (``max_step_hint``) fails at once (see :func:`advance`).
+HOPELESS_STEPS = 100
+
+
 class InnerIntegrationError(RuntimeError):
     """The inner integration failed; the message says what to change."""
 
@@ -114,15 +119,21 @@ def advance(
     Stops at ``t_stop`` [s], when the contact angle reaches ``target_angle`` [rad], on a
     model event (``result.outcome`` says which) or on a failure. Energy per node-centred bin [J] is added to
     ``energy_bins`` when given; ``trace`` (capacity x 3) records (t, displacement,
-    velocity) of the model's phase portrait.
+    velocity) of the model's phase portrait. A chunk bounded by ``t_stop`` alone that would need
+    more than ``HOPELESS_STEPS`` times ``max_steps`` steps even at the model's ``max_step_hint``
+    fails with TOO_MANY_STEPS without integrating (the state untouched).
     """
     tableau = get_tableau(settings.method)
     diagnostics = inner_kernel.new_diagnostics() if diagnostics is None else diagnostics
     h_max = float(model.max_step_hint)
-    if tableau.adaptive and math.isfinite(t_stop) and (t_stop - t) > h_max * settings.max_steps:
-        # even at the model's largest stable step the chunk needs more than max_steps steps: fail
-        # now with TOO_MANY_STEPS rather than after max_steps of them (a speed of 1e-9 m/s gives a
-        # step bound of 2e-13 s: 50 s of CPU for a result known at the start)
+    if (tableau.adaptive and math.isfinite(t_stop) and not math.isfinite(target_angle)
+            and (t_stop - t) > HOPELESS_STEPS * h_max * settings.max_steps):
+        # a chunk bounded by time alone that needs more than 100 x max_steps steps even at the
+        # model's largest stable step:
+        # fail now with TOO_MANY_STEPS rather than after max_steps of them (a speed of 1e-9 m/s
+        # gives a step bound of 2e-13 s: 50 s of CPU for a result known at the start); a chunk
+        # that is merely a few times too long still runs its max_steps, so that the failure
+        # says where the integration got to
         status = inner_kernel.TOO_MANY_STEPS
         return ChunkResult(float(t), float(step if step is not None else settings.step), status, int(trace_count),
                            diagnostics, chunk_outcome(model, status, float(t), diagnostics))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from railwear.integrate import inner_kernel
+from railwear.integrate import inner, inner_kernel
 from railwear.integrate.inner import InnerSettings, advance, solve
 from railwear.models.disk import DiskModel
 from railwear.models.kernels import point_kernel
@@ -169,7 +169,7 @@ def test_pi_step_control_in_flange_contact_hunting():
 
 def test_a_chunk_that_cannot_end_within_max_steps_fails_at_once():
     """At 1e-9 m/s the textbook wheelset's creep damping bounds the step to 2.2e-13 s
-    (``max_step_hint``): a chunk of 2 ms needs 9e9 steps even at that bound, more than
+    (``max_step_hint``): a chunk of 2 ms needs 9e9 steps even at that bound, 900 times
     ``max_steps``; it fails with TOO_MANY_STEPS before integrating (it took 1e7 steps, 50 s,
     once the tolerances let such steps pass), the state untouched."""
     from pathlib import Path
@@ -180,7 +180,7 @@ def test_a_chunk_that_cannot_end_within_max_steps_fails_at_once():
     config = load_wheelset_config(Path(__file__).resolve().parents[3] / "configs" / "wheelset_textbook.toml")
     model = WheelsetModel.from_config(config, speed=1e-9)
     settings = InnerSettings(rtol=1e-6, atol=1e-4, step=1e-4, max_steps=10**7)
-    assert 0.002 > model.max_step_hint * settings.max_steps
+    assert 0.002 > inner.HOPELESS_STEPS * model.max_step_hint * settings.max_steps
     y = model.initial_state()
     before = y.copy()
     result = advance(model, model.surface, y, 0.0, settings, t_stop=0.002)

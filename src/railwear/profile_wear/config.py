@@ -71,7 +71,11 @@ class OuterSection(_Section):
     """[outer]: outer scheme, step control in mileage, end and reprofiling limits."""
 
     scheme: Literal["heun", "euler"] = "heun"
-    max_depth: float = Field(1.0e-4, gt=0, le=2e-3, description="largest collected nodal depth per step, before smoothing [m]")
+    max_depth: float = Field(1.0e-4, gt=0, le=2e-3, description="largest nodal depth per step [m] (of the depth depth_control names)")
+    depth_control: Literal["collected", "applied"] = Field(
+        "collected", description="which depth max_depth (and tolerance) bound: 'collected', the collected nodal "
+        "increment before the update smooths it, or 'applied', the increment smoothed as the update smooths it "
+        "([wear] smoothing_length), i.e. the depth the profile moves by")
     tolerance: float | None = Field(None, gt=0, description="error control: depth norm of Heun's embedded error per step [m] (none: max depth only)")
     first_step_km: float | None = Field(None, gt=0, description="first step [km] (default: from max_depth and the first rates)")
     min_step_km: float = Field(1.0, gt=0, description="smallest step [km]")

@@ -132,15 +132,18 @@ class ProfileSpace:
     ``[wear] scale``), not wear to apply."""
 
     def __init__(self, heun: bool = False, update=None, max_depth: float | None = None,
-                 min_step_km: float | None = None):
+                 min_step_km: float | None = None, smooth=None):
         self.heun = heun
         self.update = update or worn_state
         self.predicted = None
         self.max_depth, self.min_step_km = max_depth, min_step_km
+        self.smooth = smooth  # the depth the controller judges (AppliedDepthControl), None: as collected
 
     def _check(self, increment: dict, step_km: float) -> None:
         if self.max_depth is None or self.min_step_km is None or step_km > self.min_step_km * (1 + 1e-12):
             return
+        if self.smooth is not None:
+            increment = self.smooth(increment)
         depth = max((float(np.max(np.abs(v))) for v in increment.values() if np.size(v)), default=0.0)
         if depth > CLAMPED_DEPTH_FACTOR * self.max_depth:
             from railwear.integrate.outer import OuterStepError
@@ -167,6 +170,58 @@ class ProfileSpace:
     @staticmethod
     def combine(function, a: dict, b: dict) -> dict:
         return {k: function(a[k], b[k]) for k in a}
+
+
+class AppliedDepthControl:
+    """A step controller of :mod:`railwear.integrate.step_control` (``inner``) judging the depth the
+    profile update applies instead of the collected one (``[outer] depth_control = "applied"``).
+
+    :meth:`railwear.profiles.wear_state.WearingProfile.worn` smooths the collected nodal depth with
+    a Gaussian of ``[wear] smoothing_length`` along the arc length before it moves the nodes
+    (:func:`railwear.profiles.wear_state.smooth_depth`), so a collected band narrower than the
+    smoothing length (the flange root's two-point contact: 2-3 mm) moves the profile by a fraction
+    of its collected peak. Here the rates, increments and error estimates the controller sees are
+    smoothed by the same function on the grids of the state the step starts from (``smooth``:
+    dict of depths -> dict of smoothed depths), so ``max_depth`` bounds the largest nodal move of
+    the profile (before the update's curvature correction, which changes a 0.1-mm move by less
+    than 1e-6 m on S1002 and UIC60). Everything else (bounds, growth, retries) is ``inner``'s."""
+
+    def __init__(self, inner, smooth):
+        self.inner, self.smooth = inner, smooth
+        self.min_step_km, self.max_step_km = inner.min_step_km, inner.max_step_km
+
+    def _s(self, depths):
+        return depths if depths is None or not isinstance(depths, dict) else self.smooth(depths)
+
+    def propose(self, rates, last_step_km=None) -> float:
+        return self.inner.propose(self._s(rates), last_step_km)
+
+    def decide(self, step_km, increment=None, rates_next=None, error=None):
+        return self.inner.decide(step_km, self._s(increment), self._s(rates_next), self._s(error))
+
+    def first(self, step_km: float, rates=None) -> float:
+        return self.inner.first(step_km, self._s(rates))
+
+    def on_stop(self, step_km: float, info):
+        return self.inner.on_stop(step_km, info)
+
+    def judge(self, step_km: float, trial):
+        from railwear.integrate.outer import Decision
+
+        d = self.decide(step_km, trial.increment, None, trial.error)
+        return Decision(d.accepted, d.next_step_km, d.reason)
+
+
+def smoothed_depths(state, depths: dict) -> dict:
+    """``depths`` [m] per profile smoothed as ``state``'s update smooths them (the profile's own
+    node spacing and ``smoothing_length``): the depth the update would move each node by."""
+    from railwear.profiles.wear_state import smooth_depth
+
+    out = {}
+    for k, v in depths.items():
+        profile = state[k]
+        out[k] = smooth_depth(np.asarray(v, dtype=float), profile.spacing, profile.settings.smoothing_length)
+    return out
 
 
 class CaseMapVehicle:
@@ -558,9 +613,16 @@ class ProfileWearRun(OuterDriver):
         if cfg.tolerance is not None:
             ctl = CombinedController(ctl, ErrorController(cfg.tolerance, order=1, min_step_km=cfg.min_step_km,
                                                           max_step_km=cfg.max_step_km))
+        smooth = None
+        if cfg.depth_control == "applied":
+            # judged on the grids of the state the step starts from (the update smooths on those)
+            def smooth(depths):
+                return smoothed_depths(self._state, depths)
+
+            ctl = AppliedDepthControl(ctl, smooth)
         trial = HeunTrial() if cfg.scheme == "heun" else EulerTrial()
         self.space = ProfileSpace(heun=cfg.scheme == "heun", update=self.update, max_depth=cfg.max_depth,
-                                  min_step_km=cfg.min_step_km)
+                                  min_step_km=cfg.min_step_km, smooth=smooth)
         return ControlledScheme(trial, ctl, self.space, max_rejections=20)
 
     # ------------------------------------------------------------------ OuterDriver contract
@@ -646,6 +708,7 @@ class ProfileWearRun(OuterDriver):
             if evaluation.failure:
                 end = RunEnd("failure", evaluation.failure, state.mileage_km)
             else:
+                self._state = state  # the state the controller's depths are judged on
                 step = cfg.first_step_km or self.scheme.controller.propose(evaluation.rates)
                 zero = {k: 0.0 for k in state.names}
                 self._journal(self._entry(0, state, state, evaluation, zero, 0.0, step, 0, self.collections))

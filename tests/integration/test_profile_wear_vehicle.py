@@ -219,7 +219,8 @@ def test_halving_the_max_depth_per_step_changes_the_worn_vehicle_wheels_little(m
             ka, kb = int(np.nanargmax(a[w, s])), int(np.nanargmax(b[w, s]))
             peak = abs(a[w, s, ka] / b[w, s, kb] - 1.0)
             area = abs(np.nansum(a[w, s]) / np.nansum(b[w, s]) - 1.0)
-            where = abs(y[s, ka] - y[s, kb])
+            yy = y[w, s] if y.ndim == 3 else y[s]  # wheel_y_mm is per wheelset on the vehicle
+            where = abs(yy[ka] - yy[kb])
             print(f"wheelset {w + 1} side {s}: peak {b[w, s, kb]:.4f} mm, peak {100 * peak:.2f} %, area {100 * area:.2f} %, "
                   f"peak position {where:.2f} mm apart")
             assert peak < 0.05 and area < 0.05  # the acceptance bound (5 %) on the peak and the worn area

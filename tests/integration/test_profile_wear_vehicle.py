@@ -195,7 +195,8 @@ def test_halving_the_max_depth_per_step_changes_the_worn_vehicle_wheels_little(m
     the peak depth and the worn area within 5 %, the peak's position within 1 mm. Printed, not
     asserted: the pointwise difference relative to the peak, the profile-wear criterion, which
     the vehicle misses (12.3 % when written: the leading wheel's 2-mm-wide root band sits 0.7 mm
-    apart, -32.7 against -32.0 mm, with peaks 0.4321 and 0.4340 mm)."""
+    apart, -32.7 against -32.0 mm, with peaks 0.4321 and 0.4340 mm; 14.9 % on 2026-12-22, 14 and
+    33 steps, peaks within 4.6 % and areas within 4.5 %)."""
     import sys
 
     here = sys.modules[__name__]

@@ -71,7 +71,7 @@ class OuterSection(_Section):
     """[outer]: outer scheme, step control in mileage, end and reprofiling limits."""
 
     scheme: Literal["heun", "euler"] = "heun"
-    max_depth: float = Field(1.0e-4, gt=0, le=2e-3, description="largest nodal depth per step [m] (of the depth depth_control names)")
+    max_depth: float = Field(1.0e-4, gt=0, le=2e-3, description="largest nodal depth per step, of the depth that depth_control names [m]")
     depth_control: Literal["collected", "applied"] = Field(
         "collected", description="which depth max_depth (and tolerance) bound: 'collected', the collected nodal "
         "increment before the update smooths it, or 'applied', the increment smoothed as the update smooths it "

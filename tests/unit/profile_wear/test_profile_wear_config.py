@@ -43,6 +43,7 @@ def test_example_config_loads_and_round_trips_through_toml():
     (lambda d: d["simulation_set"]["cases"][1].update(name="tangent-a"), ["tangent-a", "twice"]),
     (lambda d: d["model"].update(name="disk"), ["model.name", "disk", "wheelset"]),
     (lambda d: d["wear"].update(law="magic"), ["wear.law", "magic"]),
+    (lambda d: d["outer"].update(depth_control="smoothed"), ["outer.depth_control", "smoothed", "'collected' or 'applied'"]),
     # R300-left at 19 m/s: 30 m take 1.58 s, longer than the 1-s warm-up
     (lambda d: d["simulation_set"]["cases"][7].update(transition=30.0), ["R300-left", "30.0 m", "1.58 s", "warm_up"]),
     (lambda d: d["simulation_set"]["cases"][0].update(transition=10.0), ["tangent-a", "transition", "curve"]),

@@ -108,6 +108,29 @@ def test_resume_continues_with_the_same_bits(vehicle_run, tmp_path):
     assert a["state"] == b["state"] and a["rates"] == b["rates"]
 
 
+@pytest.mark.slow
+def test_the_applied_depth_control_resumes_with_the_same_bits_and_keeps_the_volume(tmp_path):
+    """``[outer] depth_control = "applied"``: the controller judges depths on the grids of the
+    state the step starts from, which a resumed run restores bit for bit; the update is the
+    same, so the removed area still equals the law's (0.5 %)."""
+    cases = [tangent(irregularity="ore-low", irregularity_seed=1, weight=0.7), curve(500.0, weight=0.3)]
+    cfg = config(cases, max_steps=2, final_mileage_km=1e6, depth_control="applied")
+    whole = ProfileWearRun(cfg)
+    whole.run()
+    out = tmp_path / "resumed"
+    ProfileWearRun(cfg.model_copy(update={"outer": cfg.outer.model_copy(update={"max_steps": 1})}), out).run()
+    resumed = ProfileWearRun(cfg, out)
+    resumed.run(resume=True)
+    a, b = whole.entries[-1], resumed.entries[-1]
+    assert a["state"] == b["state"] and a["rates"] == b["rates"] and a["step_km"] == b["step_km"]
+    ds = whole.dataset()
+    for body in ("wheel", "rail"):
+        removed, law = ds[f"{body}_removed_area_mm2"].values[1:], ds[f"{body}_law_area_mm2"].values[1:]
+        rel = np.nanmax(np.abs(removed / law - 1.0))
+        print(f"{body}: removed against law area {rel:.2e}; steps {[round(e['step_km'], 1) for e in whole.entries[1:]]} km")
+        assert rel < 5e-3  # the profile-wear volume acceptance
+
+
 def test_a_centred_tangent_gives_mirror_image_wear_on_every_wheelset():
     run = ProfileWearRun(config([tangent()], max_steps=2, final_mileage_km=1e6))
     run.run()

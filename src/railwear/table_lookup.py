@@ -34,13 +34,25 @@ def table_cell(table, shift):
 @njit(cache=True)
 def table_column(table, base0, base1, frac, step, col):
     """Cubic Hermite value of column ``col`` between two rows (values and d/dy stored)."""
-    f0 = table[base0 + col]
-    f1 = table[base1 + col]
-    m0 = table[base0 + ROW_VALUES + col] * step
-    m1 = table[base1 + ROW_VALUES + col] * step
+    h00, h10, h01, h11 = hermite_basis(frac)
+    return table_column_basis(table, base0, base1, step, col, h00, h10, h01, h11)
+
+
+@njit(cache=True)
+def hermite_basis(frac):
+    """The four cubic Hermite basis values at ``frac`` (of f0, d0, f1, d1), for a caller that
+    reads many columns between the same two rows (:func:`table_column_basis`)."""
     t2 = frac * frac
     t3 = t2 * frac
-    return (2.0 * t3 - 3.0 * t2 + 1.0) * f0 + (t3 - 2.0 * t2 + frac) * m0 + (3.0 * t2 - 2.0 * t3) * f1 + (t3 - t2) * m1
+    return 2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + frac, 3.0 * t2 - 2.0 * t3, t3 - t2
+
+
+@njit(cache=True)
+def table_column_basis(table, base0, base1, step, col, h00, h10, h01, h11):
+    """:func:`table_column` with the basis of :func:`hermite_basis` given (the same numbers)."""
+    m0 = table[base0 + ROW_VALUES + col] * step
+    m1 = table[base1 + ROW_VALUES + col] * step
+    return h00 * table[base0 + col] + h10 * m0 + h01 * table[base1 + col] + h11 * m1
 
 
 @njit(cache=True)

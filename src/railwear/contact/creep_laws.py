@@ -83,7 +83,10 @@ __all__ = [
     "VermeulenJohnsonLaw",
     "get_law",
     "kalker_linear_kernel",
+    "polach_coefficients",
+    "polach_forces",
     "polach_kernel",
+    "polach_stiffness",
     "shen_hedrick_elkins_kernel",
     "vermeulen_johnson_kernel",
 ]
@@ -104,7 +107,12 @@ def _linear(xi, eta, phi, a, b, shear_modulus, poisson):
 @njit(cache=True)
 def _linear_with(xi, eta, phi, a, b, shear_modulus, c11, c22, c23):
     """:func:`_linear` with Kalker's coefficients given (a caller that has them already)."""
-    c33 = simplified_c33_kernel(a / b, c23)
+    return _linear_given(xi, eta, phi, a, b, shear_modulus, c11, c22, c23, simplified_c33_kernel(a / b, c23))
+
+
+@njit(cache=True)
+def _linear_given(xi, eta, phi, a, b, shear_modulus, c11, c22, c23, c33):
+    """:func:`_linear` with all four coefficients given."""
     c = math.sqrt(a * b)
     g = shear_modulus
     fx = -g * c * c * c11 * xi
@@ -173,30 +181,70 @@ def polach_kernel(
     friction_decay B [s/m]; k_a, k_s Polach's reduction factors (1, 1 reproduce Kalker's slope)."""
     if normal_force <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    c11, c22, c23 = kalker_coefficients_kernel(a / b, poisson)
+    c11, c22, c23, c33, spin_factor = polach_coefficients(a / b, poisson)
+    s, direction_stiffness = polach_stiffness(xi, eta, c11, c22)
+    fx, fy, mz = polach_forces(xi, eta, phi, normal_force, a, b, mu, shear_modulus, speed, k_a, k_s, friction_ratio,
+                               friction_decay, c11, c22, c23, c33, spin_factor, s, direction_stiffness, True)
+    return fx, fy, mz, _power(xi, eta, phi, fx, fy, mz, speed)
+
+
+@njit(cache=True)
+def polach_coefficients(a_over_b, poisson):
+    """What Polach's law needs of the ellipse's shape a/b alone, not of its size (so a caller that
+    evaluates one contact at several normal forces, whose semi-axes all scale as N^(1/3),
+    computes it once): Kalker's (C11, C22, C23), the simplified C33 and the spin-force factor
+    k = 1 + 6.3 (1 - exp(-a/b))."""
+    c11, c22, c23 = kalker_coefficients_kernel(a_over_b, poisson)
+    return c11, c22, c23, simplified_c33_kernel(a_over_b, c23), 1.0 + 6.3 * (1.0 - math.exp(-a_over_b))
+
+
+@njit(cache=True)
+def _modulus(x, y):
+    """sqrt(x^2 + y^2) by the plain formula (a few times cheaper than hypot, which guards against
+    overflow and underflow of the squares: creepages and forces are far from both limits)."""
+    return math.sqrt(x * x + y * y)
+
+
+@njit(cache=True)
+def polach_stiffness(xi, eta, c11, c22):
+    """(s, |(C11 xi/s, C22 eta/s)|) with s = |(xi, eta)| (0 at s = 0): the creepage's modulus and
+    the direction-weighted Kalker coefficient of Polach's tangential stiffness, independent of
+    the normal force."""
+    s = _modulus(xi, eta)
+    if s > 0.0:
+        return s, _modulus(c11 * xi / s, c22 * eta / s)
+    return s, 0.0
+
+
+@njit(cache=True)
+def polach_forces(xi, eta, phi, normal_force, a, b, mu, shear_modulus, speed, k_a, k_s, friction_ratio,
+                  friction_decay, c11, c22, c23, c33, spin_factor, s, direction_stiffness, moment):
+    """(Fx, Fy, Mz) of :func:`polach_kernel` for ``normal_force`` > 0 with the shape's
+    coefficients (:func:`polach_coefficients`) and (s, stiffness) of :func:`polach_stiffness`
+    given. ``moment`` False skips Mz (returned as 0), for a caller that needs the forces only."""
     g = shear_modulus
-    s = math.hypot(xi, eta)
     sy_c = eta + phi * a
     if abs(sy_c) <= abs(eta):
-        sy_c = eta
-    s_c = math.hypot(xi, sy_c)
+        s_c = s  # sy_c = eta: the same value as hypot(xi, eta)
+    else:
+        s_c = _modulus(xi, sy_c)
     if friction_ratio == 1.0:  # constant friction: the same value without the exponential
         mu_w = mu * 1.0
     else:
         mu_w = mu * ((1.0 - friction_ratio) * math.exp(-friction_decay * speed * s_c) + friction_ratio)
     mu_n = mu_w * normal_force
     if mu_n <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0
     fx = 0.0
     fy = 0.0
     if s > 0.0:
-        stiffness = 3.0 / 8.0 * g / a * math.hypot(c11 * xi / s, c22 * eta / s)
+        stiffness = 3.0 / 8.0 * g / a * direction_stiffness
         eps = 2.0 / 3.0 * stiffness * math.pi * a * a * b * s / mu_n
         force = 2.0 * mu_n / math.pi * (k_a * eps / (1.0 + (k_a * eps) ** 2) + math.atan(k_s * eps))
         fx = -force * xi / s
         fy = -force * eta / s
     if phi != 0.0 and s_c > 0.0:
-        k = 1.0 + 6.3 * (1.0 - math.exp(-a / b))
+        k = spin_factor
         eps_m = 8.0 / 3.0 * g * b * math.sqrt(a * b) * c23 * s_c / (mu_n * k)
         e2 = eps_m * eps_m
         delta = (e2 - 1.0) / (e2 + 1.0)
@@ -206,14 +254,17 @@ def polach_kernel(
         fy += 9.0 / 16.0 * a * mu_n * k_m * k * phi / s_c
     # Polach adds the spin force to the saturated translational force, which can exceed the
     # friction limit (by up to ~40 % at large spin with moderate creepage): cap |F| at mu N.
-    total = math.hypot(fx, fy)
+    total = _modulus(fx, fy)
     if total > mu_n:
         fx *= mu_n / total
         fy *= mu_n / total
-    lx, ly, lmz = _linear_with(xi, eta, phi, a, b, g, c11, c22, c23)  # the same coefficients
-    f_lin = math.hypot(lx, ly)
-    mz = lmz * (math.hypot(fx, fy) / f_lin if f_lin > 0.0 else 1.0)
-    return fx, fy, mz, _power(xi, eta, phi, fx, fy, mz, speed)
+        total = _modulus(fx, fy)
+    if not moment:
+        return fx, fy, 0.0
+    lx, ly, lmz = _linear_given(xi, eta, phi, a, b, g, c11, c22, c23, c33)  # the same coefficients
+    f_lin = _modulus(lx, ly)
+    mz = lmz * (total / f_lin if f_lin > 0.0 else 1.0)
+    return fx, fy, mz
 
 
 # ----------------------------------------------------------------------------------------------

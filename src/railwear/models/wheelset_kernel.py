@@ -105,7 +105,10 @@ import math
 import numpy as np
 from numba import njit
 
-from railwear.contact.creep_laws import kalker_linear_kernel, polach_kernel, shen_hedrick_elkins_kernel, vermeulen_johnson_kernel
+from railwear.contact.creep_laws import (
+    kalker_linear_kernel, polach_coefficients, polach_forces, polach_kernel, polach_stiffness, shen_hedrick_elkins_kernel,
+    vermeulen_johnson_kernel,
+)
 from railwear.contact.elastic_normal import (
     CONVERGED, E_ANGLE, E_APPROACH, E_GAP, E_HEIGHT, E_LEVER, E_NORMAL, E_RATIO, E_SIGN, N_CANDIDATE_COLUMNS,
     elastic_normal_forces, hertz_approach_constant,
@@ -116,7 +119,7 @@ from railwear.table_layout import (
     C_ANGLE, C_CURV_A, C_CURV_B, C_GAP, C_HEIGHT, C_HERTZ_A, C_HERTZ_B, C_LEVER, C_RADIUS, C_RAIL, C_TRACK_Y, C_WHEEL,
     H_STEP, H_STRIDE, N_COLUMNS, R_HEIGHT, R_ROLL, ROW_PREFIX,
 )
-from railwear.table_lookup import table_cell
+from railwear.table_lookup import hermite_basis, table_cell, table_column_basis
 from railwear.table_lookup import table_column as _column
 from railwear.table_lookup import table_column_slope as _column_slope
 
@@ -327,6 +330,35 @@ def _creep(params, law, xi, eta, phi, normal, a, b, speed, mu):
 
 
 @njit(cache=True)
+def _polach_pass(params, scratch, k, xi, eta, phi, normal, a, b, speed, moment):
+    """(Fx, Fy, Mz) of contact ``k`` by Polach's law, as :func:`_creep` gives them, with the
+    coefficients that depend on the ellipse's shape a/b only (Kalker's, the spin factor, and
+    the creepage's direction stiffness) computed at the first pass and kept in ``scratch`` row
+    k for the next: the passes change the normal force, and the semi-axes ~ N^(1/3) keep their
+    ratio. ``moment`` False: Mz is not needed (returned 0)."""
+    if normal <= 0.0 or a <= 0.0 or b <= 0.0:
+        return 0.0, 0.0, 0.0
+    if scratch[k, GEO_SHAPE] < 0.0:
+        # a/b of the tabulated semi-axes per N^(1/3): the semi-axes' ratio at every N, to
+        # rounding (a few ulps of the coefficients)
+        shape = scratch[k, GEO_HERTZ_A] / scratch[k, GEO_HERTZ_B]
+        c11, c22, c23, c33, spin_factor = polach_coefficients(shape, params[P_POISSON])
+        s, direction = polach_stiffness(xi, eta, c11, c22)
+        scratch[k, GEO_SHAPE] = shape
+        scratch[k, GEO_C11] = c11
+        scratch[k, GEO_C22] = c22
+        scratch[k, GEO_C23] = c23
+        scratch[k, GEO_C33] = c33
+        scratch[k, GEO_SPIN_FACTOR] = spin_factor
+        scratch[k, GEO_CREEPAGE] = s
+        scratch[k, GEO_DIRECTION] = direction
+    return polach_forces(xi, eta, phi, normal, a, b, scratch[k, GEO_MU], params[P_SHEAR], speed, params[P_KA],
+                         params[P_KS], params[P_FRICTION_RATIO], params[P_FRICTION_DECAY], scratch[k, GEO_C11],
+                         scratch[k, GEO_C22], scratch[k, GEO_C23], scratch[k, GEO_C33], scratch[k, GEO_SPIN_FACTOR],
+                         scratch[k, GEO_CREEPAGE], scratch[k, GEO_DIRECTION], moment)
+
+
+@njit(cache=True)
 def table_roll(table, shift, shift_rate):
     """(roll angle [rad], its rate [rad/s]) of the rigid contact at the lateral shift [m] moving
     at ``shift_rate`` [m/s] (> 0 lowers the right wheel)."""
@@ -337,7 +369,11 @@ def table_roll(table, shift, shift_rate):
             _column_slope(table, row0, row1, frac, step, R_ROLL) * shift_rate)
 
 
-(GEO_COS, GEO_SIN, GEO_LEVER, GEO_HEIGHT, GEO_HERTZ_A, GEO_HERTZ_B) = range(6)  # wheelset_contact's per-contact cache
+# wheelset_contact's per-contact scratch columns, after the elastic candidates' columns: the
+# geometry read again by the normal-force passes and the resultants, the contact's friction,
+# and the Polach coefficients of the ellipse's shape a/b (GEO_SHAPE: the a/b they are for, or -1)
+(GEO_COS, GEO_SIN, GEO_LEVER, GEO_HEIGHT, GEO_HERTZ_A, GEO_HERTZ_B, GEO_MU, GEO_SHAPE, GEO_C11, GEO_C22, GEO_C23,
+ GEO_C33, GEO_SPIN_FACTOR, GEO_CREEPAGE, GEO_DIRECTION, GEO_END) = range(N_CANDIDATE_COLUMNS, N_CANDIDATE_COLUMNS + 16)
 N_WHEELSET_RECORDS = N_CONTACTS * N_CONTACT_RECORDS + 2 * N_WHEEL_RECORDS  # one wheelset's block of records
 ELASTIC_TOL = 1e-13  # relative residual of the elastic balance (round-off is ~1e-16)
 ELASTIC_ITERATIONS = 50
@@ -388,52 +424,63 @@ def wheelset_contact(params, table, aux, rec0, shift, shift_rate, yaw, lateral_r
 
     # ---- geometry, creepages and load shares of the four contacts (kept in aux records)
     two_point_gap = params[P_TWO_POINT_GAP]
-    # per contact: cos and sin of the contact angle, lever, height and the Hertz semi-axes per
-    # N^(1/3), looked up once (the normal-force passes and the resultants read them again)
-    geo = np.empty((N_CONTACTS, 6))
+    # one scratch array (one allocation per call): the elastic candidates' columns, then per
+    # contact what the normal-force passes and the resultants read again (cos and sin of the
+    # contact angle, lever, height, the Hertz semi-axes per N^(1/3), the friction) and the
+    # Polach coefficients of the ellipse's shape (see _polach_pass)
+    scratch = np.empty((N_CONTACTS, GEO_END))
+    h00, h10, h01, h11 = hermite_basis(frac)
+    cos_roll = math.cos(roll)
+    sin_roll = math.sin(roll)
     for side in range(2):
         sign = -1.0 if side == 0 else 1.0
         total_weight = 0.0
         # the touching point is the branch with the smaller (interpolated) gap: gaps are
         # measured from it, so one weight is always 1 and the shares change continuously
         first = row0 + ROW_PREFIX + 2 * side * N_COLUMNS
-        gap_min = min(_column(table, first, first + stride, frac, step, C_GAP),
-                      _column(table, first + N_COLUMNS, first + N_COLUMNS + stride, frac, step, C_GAP))
+        gap_first = table_column_basis(table, first, first + stride, step, C_GAP, h00, h10, h01, h11)
+        gap_second = table_column_basis(table, first + N_COLUMNS, first + N_COLUMNS + stride, step, C_GAP,
+                                        h00, h10, h01, h11)
+        gap_min = min(gap_first, gap_second)
         for branch in range(2):
             k = 2 * side + branch
             base0 = row0 + ROW_PREFIX + k * N_COLUMNS
             base1 = base0 + stride
             rec = a_contacts + k * N_CONTACT_RECORDS
-            gap = _column(table, base0, base1, frac, step, C_GAP)
+            gap = gap_first if branch == 0 else gap_second
             weight = _share_weight(gap - gap_min, two_point_gap)
-            radius = _column(table, base0, base1, frac, step, C_RADIUS)
-            angle = _column(table, base0, base1, frac, step, C_ANGLE)
-            lever = _column(table, base0, base1, frac, step, C_LEVER)
-            height = _column(table, base0, base1, frac, step, C_HEIGHT)
+            radius = table_column_basis(table, base0, base1, step, C_RADIUS, h00, h10, h01, h11)
+            angle = table_column_basis(table, base0, base1, step, C_ANGLE, h00, h10, h01, h11)
+            lever = table_column_basis(table, base0, base1, step, C_LEVER, h00, h10, h01, h11)
+            height = table_column_basis(table, base0, base1, step, C_HEIGHT, h00, h10, h01, h11)
             delta = angle if gravitational else 0.0
             cd = math.cos(delta)
             sd = math.sin(delta)
-            geo[k, GEO_COS] = cd
-            geo[k, GEO_SIN] = sd
-            geo[k, GEO_LEVER] = lever
-            geo[k, GEO_HEIGHT] = height
-            geo[k, GEO_HERTZ_A] = _column(table, base0, base1, frac, step, C_HERTZ_A)
-            geo[k, GEO_HERTZ_B] = _column(table, base0, base1, frac, step, C_HERTZ_B)
+            scratch[k, GEO_COS] = cd
+            scratch[k, GEO_SIN] = sd
+            scratch[k, GEO_LEVER] = lever
+            scratch[k, GEO_HEIGHT] = height
+            scratch[k, GEO_HERTZ_A] = table_column_basis(table, base0, base1, step, C_HERTZ_A, h00, h10, h01, h11)
+            scratch[k, GEO_HERTZ_B] = table_column_basis(table, base0, base1, step, C_HERTZ_B, h00, h10, h01, h11)
+            scratch[k, GEO_MU] = contact_friction(params, angle)
+            scratch[k, GEO_SHAPE] = -1.0  # no Polach coefficients yet
+            scratch[k, E_GAP] = gap
             xi = (speed - omega * radius - omega_z * lever) / speed
             eta = ((lateral_rate - speed * yaw - height * roll_rate) * cd
                    - sign * (centre_rate + lever * roll_rate) * sd) / speed
             # spin: the normal's component of the wheelset's angular velocity; the axle is rolled
             # by ``roll``, so the spin term sees the angle to the axle, delta + s roll
-            phi = (omega_z * cd - sign * omega * math.sin(delta + sign * roll)) / speed if spin_on else 0.0
+            # sin(delta + s roll) = sin(delta) cos(roll) + s cos(delta) sin(roll)
+            phi = (omega_z * cd - sign * omega * (sd * cos_roll + sign * cd * sin_roll)) / speed if spin_on else 0.0
             aux[rec + K_XI] = xi
             aux[rec + K_ETA] = eta
             aux[rec + K_SPIN] = phi
-            aux[rec + K_WHEEL] = _column(table, base0, base1, frac, step, C_WHEEL)
-            aux[rec + K_RAIL] = _column(table, base0, base1, frac, step, C_RAIL)
+            aux[rec + K_WHEEL] = table_column_basis(table, base0, base1, step, C_WHEEL, h00, h10, h01, h11)
+            aux[rec + K_RAIL] = table_column_basis(table, base0, base1, step, C_RAIL, h00, h10, h01, h11)
             aux[rec + K_ANGLE] = angle
             aux[rec + K_RADIUS] = radius
             aux[rec + K_SHARE] = weight
-            aux[rec + K_TRACK_Y] = _column(table, base0, base1, frac, step, C_TRACK_Y)
+            aux[rec + K_TRACK_Y] = table_column_basis(table, base0, base1, step, C_TRACK_Y, h00, h10, h01, h11)
             aux[rec + K_FY] = 0.0
             total_weight += weight
         for branch in range(2):
@@ -445,19 +492,19 @@ def wheelset_contact(params, table, aux, rec0, shift, shift_rate, yaw, lateral_r
     elastic = params[P_NORMAL_CONTACT] != 0.0
     dz = 0.0
     dphi = 0.0
-    cand = np.empty((N_CONTACTS, N_CANDIDATE_COLUMNS)) if elastic else np.empty((0, N_CANDIDATE_COLUMNS))
+    cand = scratch
     if elastic:
         for k in range(N_CONTACTS):
             base0 = row0 + ROW_PREFIX + k * N_COLUMNS
             base1 = base0 + stride
-            cand[k, E_GAP] = _column(table, base0, base1, frac, step, C_GAP)
-            cand[k, E_LEVER] = geo[k, GEO_LEVER]
-            cand[k, E_HEIGHT] = geo[k, GEO_HEIGHT]
+            cand[k, E_LEVER] = scratch[k, GEO_LEVER]
+            cand[k, E_HEIGHT] = scratch[k, GEO_HEIGHT]
             cand[k, E_ANGLE] = aux[a_contacts + k * N_CONTACT_RECORDS + K_ANGLE] if gravitational else 0.0
             cand[k, E_SIGN] = -1.0 if k < 2 else 1.0
             cand[k, E_APPROACH] = hertz_approach_constant(
-                _column(table, base0, base1, frac, step, C_CURV_A), _column(table, base0, base1, frac, step, C_CURV_B),
-                geo[k, GEO_HERTZ_A], geo[k, GEO_HERTZ_B])
+                table_column_basis(table, base0, base1, step, C_CURV_A, h00, h10, h01, h11),
+                table_column_basis(table, base0, base1, step, C_CURV_B, h00, h10, h01, h11),
+                scratch[k, GEO_HERTZ_A], scratch[k, GEO_HERTZ_B])
 
     # ---- quasi-static normal forces (fixed point over the lateral creep forces)
     iterations = int(params[P_NORMAL_ITERATIONS])
@@ -495,13 +542,11 @@ def wheelset_contact(params, table, aux, rec0, shift, shift_rate, yaw, lateral_r
                 side = k // 2
                 sign = -1.0 if side == 0 else 1.0
                 rec = a_contacts + k * N_CONTACT_RECORDS
-                base0 = row0 + ROW_PREFIX + k * N_COLUMNS
-                base1 = base0 + stride
                 share = aux[rec + K_SHARE]
-                cd = geo[k, GEO_COS]
-                sd = geo[k, GEO_SIN]
-                lever = geo[k, GEO_LEVER]
-                height = geo[k, GEO_HEIGHT]
+                cd = scratch[k, GEO_COS]
+                sd = scratch[k, GEO_SIN]
+                lever = scratch[k, GEO_LEVER]
+                height = scratch[k, GEO_HEIGHT]
                 ny = -sign * sd
                 nz = -cd
                 ty = cd
@@ -521,23 +566,27 @@ def wheelset_contact(params, table, aux, rec0, shift, shift_rate, yaw, lateral_r
                     a_r += cz
                     m_r += cm
             left_load, right_load = load_split(a_l, m_l, a_r, m_r, rhs_z, rhs_m)
+        # the last pass's forces are the result; the earlier ones only give Fy/N to the balance
+        final = iteration == iterations
+        # FASTSIM only for the final forces: the passes that only estimate the creep-force
+        # ratio for the normal-force balance use Polach's closed form (same slopes, same
+        # saturation to within a few %), which halves the cost of a FASTSIM run
+        pass_law = LAW_POLACH if (law == LAW_FASTSIM and not final) else law
         for k in range(N_CONTACTS):
             rec = a_contacts + k * N_CONTACT_RECORDS
-            base0 = row0 + ROW_PREFIX + k * N_COLUMNS
-            base1 = base0 + stride
             if solved:
                 normal = cand[k, E_NORMAL]
             else:
                 normal = (left_load if k < 2 else right_load) * aux[rec + K_SHARE]
             cube_root = normal ** (1.0 / 3.0) if normal > 0.0 else 0.0
-            semi_a = geo[k, GEO_HERTZ_A] * cube_root
-            semi_b = geo[k, GEO_HERTZ_B] * cube_root
-            # FASTSIM only for the final forces: the passes that only estimate the creep-force
-            # ratio for the normal-force balance use Polach's closed form (same slopes, same
-            # saturation to within a few %), which halves the cost of a FASTSIM run
-            pass_law = LAW_POLACH if (law == LAW_FASTSIM and iteration < iterations) else law
-            fx, fy, mz = _creep(params, pass_law, aux[rec + K_XI], aux[rec + K_ETA], aux[rec + K_SPIN], normal,
-                                semi_a, semi_b, speed, contact_friction(params, aux[rec + K_ANGLE]))
+            semi_a = scratch[k, GEO_HERTZ_A] * cube_root
+            semi_b = scratch[k, GEO_HERTZ_B] * cube_root
+            if pass_law == LAW_POLACH:
+                fx, fy, mz = _polach_pass(params, scratch, k, aux[rec + K_XI], aux[rec + K_ETA], aux[rec + K_SPIN],
+                                          normal, semi_a, semi_b, speed, final and spin_on)
+            else:
+                fx, fy, mz = _creep(params, pass_law, aux[rec + K_XI], aux[rec + K_ETA], aux[rec + K_SPIN], normal,
+                                    semi_a, semi_b, speed, scratch[k, GEO_MU])
             aux[rec + K_NORMAL] = normal
             aux[rec + K_SEMI_A] = semi_a
             aux[rec + K_SEMI_B] = semi_b
@@ -569,13 +618,10 @@ def wheelset_contact(params, table, aux, rec0, shift, shift_rate, yaw, lateral_r
         side = k // 2
         sign = -1.0 if side == 0 else 1.0
         rec = a_contacts + k * N_CONTACT_RECORDS
-        base0 = row0 + ROW_PREFIX + k * N_COLUMNS
-        base1 = base0 + stride
         angle = aux[rec + K_ANGLE]
-        delta = angle if gravitational else 0.0
-        cd = geo[k, GEO_COS]
-        sd = geo[k, GEO_SIN]
-        lever = geo[k, GEO_LEVER]
+        cd = scratch[k, GEO_COS]
+        sd = scratch[k, GEO_SIN]
+        lever = scratch[k, GEO_LEVER]
         radius = aux[rec + K_RADIUS]
         normal = aux[rec + K_NORMAL]
         fx = aux[rec + K_FX]

@@ -158,7 +158,8 @@ def kalker_coefficients_kernel(a_over_b: float, nu: float) -> tuple[float, float
 @njit(cache=True)
 def simplified_c33_kernel(a_over_b: float, c23: float) -> float:
     """C33 of the simplified theory with spin flexibility L3: 32/(15 pi) C23 (b/a)^1.5."""
-    return 32.0 / (15.0 * math.pi) * c23 * (1.0 / a_over_b) ** 1.5
+    inverse = 1.0 / a_over_b
+    return 32.0 / (15.0 * math.pi) * c23 * (inverse * math.sqrt(inverse))  # (b/a)^1.5 without pow
 
 
 def kalker_coefficients(a: float, b: float, poisson: float) -> tuple[float, float, float]:

@@ -11,7 +11,10 @@ Prints:
    suspension), >= 50x the scipy/numpy reference. In the hunting case also the right-hand side
    evaluations per simulated s over one window of the established limit cycle (0.1 s from t =
    2 s), from the same state, of the compiled integrator and of scipy's RK45, Radau and LSODA on
-   ``model.rhs_reference``: target no more than the better of Radau and LSODA.
+   ``model.rhs_reference``: target no more than the better of Radau and LSODA. And the cost of
+   one evaluation: CPU us per call of the wheelset kernel in a numba loop of 200,000 calls at
+   states of the limit cycle, of Polach's law per loaded contact and of the table lookups,
+   against the CPU us per evaluation of the integrated run and the budget the target leaves.
 2. The same with FASTSIM (20 x 20 cells) per contact: target >= 20 simulated s per wall s.
 3. A 60-speed bifurcation sweep (railwear.analysis.bifurcation, one pure Dask task per
    speed) on a LocalCluster with 1 and with 2 workers, measured in turns (best of 3, the
@@ -40,6 +43,7 @@ TARGET_RATE_FASTSIM = 20.0
 TARGET_SPEEDUP = 1.8
 SPEEDS = 60
 REPEATS = 3
+CALLS = 200_000  # calls per loop of the kernel-cost measurement
 SWEEP_DURATION = 3.0  # s of fast time per run (two runs per speed: large and small disturbance)
 
 
@@ -139,6 +143,90 @@ def window_evaluations(model) -> dict:
     return out
 
 
+def limit_cycle_states(model, step: float = 5e-4):
+    """(t, states) of the limit cycle: [WINDOW_START, WINDOW_START + WINDOW] every ``step`` s
+    of model.simulate from the bench's 3 mm disturbance."""
+    run = model.simulate(WINDOW_START + WINDOW, disturbed(model), step)
+    keep = run.time.values >= WINDOW_START - 1e-9
+    names = ("lateral_displacement", "yaw_angle", "lateral_velocity", "yaw_rate")
+    return run.time.values[keep], np.ascontiguousarray(np.stack([run[n].values[keep] for n in names], axis=1))
+
+
+def kernel_cost(model, calls: int = CALLS) -> dict:
+    """CPU us per call, in numba loops of ``calls`` calls over the states of the limit cycle, of
+    the wheelset kernel (``wheelset_rhs``: one right-hand side evaluation), of Polach's law
+    (``polach_kernel``) at the loaded contacts of those states, and of the contact-table
+    lookups of one evaluation (the row and 43 Hermite columns)."""
+    from numba import njit
+
+    from railwear.contact.creep_laws import polach_kernel
+    from railwear.models import wheelset_kernel as K
+    from railwear.table_layout import H_STEP, H_STRIDE, N_COLUMNS, ROW_PREFIX
+    from railwear.table_lookup import table_cell, table_column
+
+    @njit
+    def rhs_loop(times, states, params, kind, table, n):
+        dydt = np.zeros(states.shape[1])
+        aux = np.zeros(K.N_AUX)
+        total = 0.0
+        for i in range(n):
+            j = i % len(times)
+            K.wheelset_rhs(times[j], states[j], params, kind, table, dydt, aux)
+            total += dydt[2]
+        return total
+
+    @njit
+    def polach_loop(c, n, shear, poisson, speed):
+        total = 0.0
+        for i in range(n):
+            j = i % c.shape[0]
+            total += polach_kernel(c[j, 0], c[j, 1], c[j, 2], c[j, 3], c[j, 4], c[j, 5], c[j, 6], shear, poisson, speed,
+                                   1.0, 1.0, 1.0, 0.0)[1]
+        return total
+
+    @njit
+    def lookup_loop(shifts, table, n):
+        total = 0.0
+        step = table[H_STEP]
+        stride = int(table[H_STRIDE])
+        for i in range(n):
+            row0, frac, _ = table_cell(table, shifts[i % len(shifts)])
+            for col in range(3):  # roll, its slope, the height's slope (as values here)
+                total += table_column(table, row0, row0 + stride, frac, step, col)
+            for k in range(4):  # ten columns per contact
+                base = row0 + ROW_PREFIX + k * N_COLUMNS
+                for col in range(10):
+                    total += table_column(table, base, base + stride, frac, step, col)
+        return total
+
+    times, states = limit_cycle_states(model)
+    params, table, kind = model.parameter_array(), model.surface.coefficients, model.surface.kind
+    contacts = []
+    for t, y in zip(times, states):
+        aux = model.aux(t, y)
+        for k in range(K.N_CONTACTS):
+            rec = K.A_CONTACTS + k * K.N_CONTACT_RECORDS
+            if aux[rec + K.K_NORMAL] > 0.0:
+                contacts.append([aux[rec + K.K_XI], aux[rec + K.K_ETA], aux[rec + K.K_SPIN], aux[rec + K.K_NORMAL],
+                                 aux[rec + K.K_SEMI_A], aux[rec + K.K_SEMI_B], model.config.creep.friction])
+    contacts = np.array(contacts)
+    shear, poisson = params[K.P_SHEAR], params[K.P_POISSON]
+
+    def per_call(function, *args):
+        function(*args[:-1], 100)  # compile
+        best = np.inf
+        for _ in range(3):  # the machine is shared: the best of three
+            begun = time.process_time()
+            function(*args)
+            best = min(best, time.process_time() - begun)
+        return best / args[-1] * 1e6
+
+    return {"rhs": per_call(rhs_loop, times, states, params, kind, table, calls),
+            "polach": per_call(lambda c, n: polach_loop(c, n, shear, poisson, model.speed), contacts, calls),
+            "lookups": per_call(lookup_loop, states[:, 0].copy(), table, calls),
+            "loaded": len(contacts) / len(times)}
+
+
 def _line(label, rate, target=None):
     text = f"  {label}: {rate['wall']:.1f} simulated s per wall s ({rate['cpu']:.1f} per CPU s)"
     if target is not None:
@@ -172,6 +260,15 @@ def bench_single(speed: float) -> None:
                   f"state): compiled {counts['compiled']:.0f}; scipy on model.rhs_reference: RK45 {counts['RK45']:.0f}, "
                   f"Radau {counts['Radau']:.0f}, LSODA {counts['LSODA']:.0f}; compiled / better of Radau and LSODA "
                   f"{counts['compiled'] / best:.2f} (target <= 1: {'met' if counts['compiled'] <= best else 'MISSED'})")
+            cost = kernel_cost(polach)
+            per_evaluation = 1e6 / (rate["cpu"] * rate["evaluations_per_s"])  # CPU us per evaluation of the run
+            budget = 1e6 / (target * rate["evaluations_per_s"])
+            print(f"  cost of one evaluation (numba loop of {CALLS} calls at states of the limit cycle, best of 3, CPU "
+                  f"time): wheelset kernel {cost['rhs']:.3f} us; in it Polach's law {cost['polach']:.3f} us per loaded "
+                  f"contact ({cost['loaded']:.2f} loaded contacts, two normal-force passes), the table lookups "
+                  f"{cost['lookups']:.3f} us; the integrated run above spent {per_evaluation:.3f} us per evaluation "
+                  f"(kernel share {cost['rhs'] / per_evaluation:.2f}); {target:g} per CPU s at its evaluation count "
+                  f"needs <= {budget:.3f} us per evaluation (ratio {budget / per_evaluation:.2f})")
         fastsim = model_with({"creep": {"law": "fastsim", "fastsim_nx": 20, "fastsim_ny": 20}}, speed, suspension)
         rate_f = compiled_rate(fastsim, simulated / 10)
         print(_line("FASTSIM 20 x 20 per contact, compiled integrator", rate_f, TARGET_RATE_FASTSIM))

@@ -701,7 +701,7 @@ def wheelset_rhs(t, y, params, surface_kind, surface_coefficients, dydt, aux):
 
     ``surface_coefficients`` is a packed contact table (:mod:`railwear.geometry.tables`);
     ``surface_kind`` is not read (the tables are the only kind). No allocation except
-    inside FASTSIM's grid.
+    inside FASTSIM's grid and wheelset_contact's one scratch array (4 x 28).
     """
     table = surface_coefficients
     # ---- inputs into locals first (the arrays may alias for numba)

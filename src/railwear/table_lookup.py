@@ -38,7 +38,7 @@ def table_column(table, base0, base1, frac, step, col):
     return table_column_basis(table, base0, base1, step, col, h00, h10, h01, h11)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hermite_basis(frac):
     """The four cubic Hermite basis values at ``frac`` (of f0, d0, f1, d1), for a caller that
     reads many columns between the same two rows (:func:`table_column_basis`)."""
@@ -47,7 +47,7 @@ def hermite_basis(frac):
     return 2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + frac, 3.0 * t2 - 2.0 * t3, t3 - t2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def table_column_basis(table, base0, base1, step, col, h00, h10, h01, h11):
     """:func:`table_column` with the basis of :func:`hermite_basis` given (the same numbers)."""
     m0 = table[base0 + ROW_VALUES + col] * step

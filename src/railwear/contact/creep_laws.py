@@ -110,7 +110,7 @@ def _linear_with(xi, eta, phi, a, b, shear_modulus, c11, c22, c23):
     return _linear_given(xi, eta, phi, a, b, shear_modulus, c11, c22, c23, simplified_c33_kernel(a / b, c23))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _linear_given(xi, eta, phi, a, b, shear_modulus, c11, c22, c23, c33):
     """:func:`_linear` with all four coefficients given."""
     c = math.sqrt(a * b)
@@ -188,7 +188,7 @@ def polach_kernel(
     return fx, fy, mz, _power(xi, eta, phi, fx, fy, mz, speed)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def polach_coefficients(a_over_b, poisson):
     """What Polach's law needs of the ellipse's shape a/b alone, not of its size (so a caller that
     evaluates one contact at several normal forces, whose semi-axes all scale as N^(1/3),
@@ -198,14 +198,14 @@ def polach_coefficients(a_over_b, poisson):
     return c11, c22, c23, simplified_c33_kernel(a_over_b, c23), 1.0 + 6.3 * (1.0 - math.exp(-a_over_b))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _modulus(x, y):
     """sqrt(x^2 + y^2) by the plain formula (a few times cheaper than hypot, which guards against
     overflow and underflow of the squares: creepages and forces are far from both limits)."""
     return math.sqrt(x * x + y * y)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def polach_stiffness(xi, eta, c11, c22):
     """(s, |(C11 xi/s, C22 eta/s)|) with s = |(xi, eta)| (0 at s = 0): the creepage's modulus and
     the direction-weighted Kalker coefficient of Polach's tangential stiffness, independent of
@@ -216,7 +216,7 @@ def polach_stiffness(xi, eta, c11, c22):
     return s, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def polach_forces(xi, eta, phi, normal_force, a, b, mu, shear_modulus, speed, k_a, k_s, friction_ratio,
                   friction_decay, c11, c22, c23, c33, spin_factor, s, direction_stiffness, moment):
     """(Fx, Fy, Mz) of :func:`polach_kernel` for ``normal_force`` > 0 with the shape's

@@ -241,7 +241,7 @@ def irregularity_at(params, channel, x):
     return value, slope
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def load_split(a_l, m_l, a_r, m_r, rhs_z, rhs_m):
     """(left, right) wheel loads [N] from the vertical and roll balances
     ``a_l L + a_r R = rhs_z``, ``m_l L + m_r R = rhs_m`` (a, m: vertical and moment coefficients
@@ -266,7 +266,7 @@ def load_split(a_l, m_l, a_r, m_r, rhs_z, rhs_m):
     return left, right
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _share_weight(gap, reference):
     if gap <= 0.0:
         return 1.0
@@ -276,7 +276,7 @@ def _share_weight(gap, reference):
     return u * math.sqrt(u)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_friction(params, angle):
     """Friction coefficient [-] of a contact at contact angle ``angle`` [rad]: ``creep.friction``
     below ``flange_angle - band/2``, ``creep.flange_friction`` above ``flange_angle + band/2``,
@@ -329,7 +329,7 @@ def _creep(params, law, xi, eta, phi, normal, a, b, speed, mu):
     return fx, fy, mz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _polach_pass(params, scratch, k, xi, eta, phi, normal, a, b, speed, moment):
     """(Fx, Fy, Mz) of contact ``k`` by Polach's law, as :func:`_creep` gives them, with the
     coefficients that depend on the ellipse's shape a/b only (Kalker's, the spin factor, and

@@ -34,6 +34,11 @@ The equations, frames and sign conventions are written out in ``docs/vehicle.md`
   quadratic onset over w: C1).
 * Unbalanced lateral force on every body at its centre of gravity: m (-V^2 kappa + g phi_t)
   with phi_t the cant angle at the body (plus the cross-level irregularity for wheelsets).
+* Lateral track flexibility (``[track_flexibility] lateral``): under every wheelset the track
+  (both rails) is a mass m_t on a spring k_t and damper c_t to the ground, displaced y_t:
+  m_t y_t'' = -F_y - k_t y_t - c_t y_t', F_y the contact's lateral force on the wheelset. The
+  contact then sees the shift y - y_t and the lateral velocity y' - y_t' (the rails' material
+  moves); without it the track is laterally rigid (y_t = 0).
 
 The parameter array is the wheelset kernel's contact block (``P_*`` of
 :mod:`railwear.models.wheelset_kernel`, read by :func:`wheelset_contact`), its irregularity
@@ -104,6 +109,10 @@ VEHICLE_PARAMETERS = (
     ("body_roll_inertia", "kg m^2", "car body roll inertia"),
     ("body_height", "m", "height of the car body's centre of gravity above the rail"),
     ("bogie_semi_spacing", "m", "l: bogie centres at +-l from the body centre"),
+    ("track_lateral", "1", "1: the track under every wheelset moves laterally (a mass on a spring and damper)"),
+    ("track_lateral_stiffness", "N/m", "lateral stiffness of the track under one wheelset (both rails)"),
+    ("track_lateral_damping", "N s/m", "lateral damping of the track under one wheelset (both rails)"),
+    ("track_lateral_mass", "kg", "lateral mass of the track moving with one wheelset (both rails)"),
     ("torque_1", "N m", "traction (> 0) or braking (< 0) torque on wheelset 1 (spin_dof)"),
     ("torque_2", "N m", "torque on wheelset 2"),
     ("torque_3", "N m", "torque on wheelset 3"),
@@ -114,7 +123,7 @@ VEHICLE_PARAMETERS = (
  V_BOGIE_HEIGHT, V_SEMI_WHEELBASE, V_KSY, V_CSY, V_KSPSI, V_CSPSI, V_KSPHI, V_CSPHI, V_SECONDARY_HEIGHT,
  V_YAW_DAMPER, V_YAW_DAMPER_SPACING, V_YAW_DAMPER_SATURATION, V_BUMP_CLEARANCE, V_BUMP_STIFFNESS, V_BUMP_ONSET,
  V_BODY_MASS, V_BODY_YAW_INERTIA, V_BODY_ROLL_INERTIA, V_BODY_HEIGHT, V_BOGIE_SEMI_SPACING,
- V_TORQUE) = range(38)
+ V_TRACK_LATERAL, V_TRACK_KY, V_TRACK_CY, V_TRACK_MASS, V_TORQUE) = range(42)
 N_VEHICLE_PARAMS = len(VEHICLE_PARAMETERS)
 assert V_TORQUE + MAX_WHEELSETS == N_VEHICLE_PARAMS
 
@@ -140,16 +149,18 @@ def n_aux(n_bogies: int) -> int:
     return N_AUX_HEADER + 2 * n_bogies * N_WHEELSET_BLOCK + n_bogies * N_BOGIE_RECORDS
 
 
-def state_layout(n_bogies: int, spin_dof: bool, frame_roll: bool, body_roll: bool) -> dict:
+def state_layout(n_bogies: int, spin_dof: bool, frame_roll: bool, body_roll: bool, track_lateral: bool = False) -> dict:
     """Offsets of the state vector: displacements q (per wheelset y, psi; per frame y, psi
-    [, roll]; the body's y, psi [, roll]), then their rates in the same order, then the
+    [, roll]; the body's y, psi [, roll]; with ``track_lateral`` the track's lateral
+    displacement under every wheelset), then their rates in the same order, then the
     wheelsets' spin-rate perturbations."""
     n_w = 2 * n_bogies
     frame = 2 + int(frame_roll)
     body = (2 + int(body_roll)) if n_bogies == 2 else 0
-    n_q = 2 * n_w + n_bogies * frame + body
+    rails = 2 * n_w + n_bogies * frame + body
+    n_q = rails + (n_w if track_lateral else 0)
     return {"n_wheelsets": n_w, "n_q": n_q, "frame_stride": frame, "frames": 2 * n_w, "body": 2 * n_w + n_bogies * frame,
-            "spin": 2 * n_q, "n_state": 2 * n_q + (n_w if spin_dof else 0)}
+            "rails": rails, "spin": 2 * n_q, "n_state": 2 * n_q + (n_w if spin_dof else 0)}
 
 
 @njit(cache=True)
@@ -196,7 +207,9 @@ def vehicle_rhs(t, y, params, surface_kind, surface_coefficients, dydt, aux):
     frame_stride = 3 if frame_roll else 2
     i_frames = 2 * n_w
     i_body = i_frames + n_b * frame_stride
-    n_q = i_body + ((3 if body_roll else 2) if body_free else 0)
+    i_rails = i_body + ((3 if body_roll else 2) if body_free else 0)
+    track_lateral = params[vb + V_TRACK_LATERAL] != 0.0
+    n_q = i_rails + (n_w if track_lateral else 0)
     i_spin = 2 * n_q
     # one packed table for every wheelset, or one per wheelset (leading first) end to end:
     # each wheelset then runs on its own wheel profiles (profile wear of the vehicle)
@@ -263,8 +276,12 @@ def vehicle_rhs(t, y, params, surface_kind, surface_coefficients, dydt, aux):
             psii = y[2 * i + 1]
             dyi = y[n_q + 2 * i]
             dpsii = y[n_q + 2 * i + 1]
-            shift = yi - y_track
-            shift_rate = dyi - speed * dy_track
+            # the wheel's shift and lateral velocity relative to the rails, which move with the
+            # track's lateral displacement under this wheelset (0 on a laterally rigid track)
+            y_rail = y[i_rails + i] if track_lateral else 0.0
+            dy_rail = y[n_q + i_rails + i] if track_lateral else 0.0
+            shift = yi - y_track - y_rail
+            shift_rate = dyi - speed * dy_track - dy_rail
             table_start = i * table_length if own_tables else 0
             table = surface_coefficients[table_start:table_start + table_length]
             roll_i, roll_rate_i = table_roll(table, shift, shift_rate)
@@ -286,11 +303,14 @@ def vehicle_rhs(t, y, params, surface_kind, surface_coefficients, dydt, aux):
             omega = speed / r0 + omega_p
             rec = N_AUX_HEADER + i * N_WHEELSET_BLOCK
             force_y, moment_z, moment_spin, contact_power, roll, _, off_table, ma0, ma1 = wheelset_contact(
-                params, table, aux, rec, shift, shift_rate, psii, dyi, dpsii + speed * kappa, omega, speed,
+                params, table, aux, rec, shift, shift_rate, psii, dyi - dy_rail, dpsii + speed * kappa, omega, speed,
                 speed * dz_track, wheel_load, roll_moment)
             unbalanced = m_w * (-speed * speed * kappa + GRAVITY * (cant + cross_level))
             dydt[n_q + 2 * i] = force_y + unbalanced + lateral
             dydt[n_q + 2 * i + 1] = moment_z + yaw
+            if track_lateral:
+                dydt[n_q + i_rails + i] = (-force_y - params[vb + V_TRACK_KY] * y_rail
+                                           - params[vb + V_TRACK_CY] * dy_rail)
             if spin_dof:
                 dydt[i_spin + i] = (moment_spin + params[vb + V_TORQUE + i]) / params[vb + V_WHEELSET_SPIN_INERTIA]
             frame_force -= lateral
@@ -389,6 +409,9 @@ def vehicle_rhs(t, y, params, surface_kind, surface_coefficients, dydt, aux):
         dydt[n_q + i_body + 1] /= params[vb + V_BODY_YAW_INERTIA]
         if body_roll:
             dydt[n_q + i_body + 2] /= params[vb + V_BODY_ROLL_INERTIA]
+    if track_lateral:
+        for i in range(n_w):
+            dydt[n_q + i_rails + i] /= params[vb + V_TRACK_MASS]
 
     if off_any:
         event = float(EVENT_OFF_TABLE)

@@ -67,7 +67,8 @@ def case_run_config(config, case: CaseSpec):
         if case.torque is not None:
             wheelset = wheelset.model_copy(update={"torque": case.torque, "torques": None})
         return VehicleRunConfig(vehicle=config.vehicle, wheelset=wheelset, primary=config.primary, bogie=config.bogie,
-                                secondary=config.secondary, car_body=config.car_body, profiles=config.profiles,
+                                secondary=config.secondary, car_body=config.car_body,
+                                track_flexibility=config.track_flexibility, profiles=config.profiles,
                                 normal=config.normal, creep=creep, track=track, events=config.events,
                                 inner=config.inner, simulation=simulation, base_directory=config.base_directory)
     wheelset = config.wheelset if case.axle_load is None else config.wheelset.model_copy(update={"axle_load": case.axle_load})

@@ -28,7 +28,8 @@ from railwear.strict_values import STRICT_VALUES
 from railwear.wheelset.config import (ConfigFile, CreepSection, EventsSection, NormalSection, ProfilesSection,
                                       WheelsetInnerSection, WheelsetModelSection, WheelsetSection)
 from railwear.vehicle.config import (BogieSection, CarBodySection, PrimarySection, SecondarySection,
-                                     VehicleModelSection, VehicleSection, VehicleWheelsetSection)
+                                     TrackFlexibilitySection, VehicleModelSection, VehicleSection,
+                                     VehicleWheelsetSection)
 from railwear.wear.simulation_set import SimulationSetSection
 
 __all__ = ["OuterSection", "ProfileWearConfig", "VehicleProfileWearConfig", "WearSection",
@@ -164,6 +165,7 @@ class VehicleProfileWearConfig(ConfigFile):
     bogie: BogieSection = BogieSection()
     secondary: SecondarySection = SecondarySection()
     car_body: CarBodySection = CarBodySection()
+    track_flexibility: TrackFlexibilitySection = TrackFlexibilitySection()
     profiles: ProfilesSection = ProfilesSection()
     normal: NormalSection = NormalSection()
     creep: CreepSection = CreepSection()

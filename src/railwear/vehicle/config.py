@@ -152,6 +152,23 @@ class CarBodySection(_Section):
     roll: bool = Field(True, description="the car body rolls (bogies = 2)")
 
 
+class TrackFlexibilitySection(_Section):
+    """[track_flexibility]: the track's lateral flexibility under every wheelset (both rails
+    together as one mass on a spring and damper to the ground; docs/vehicle.md).
+
+    Default stiffness and damping: the lateral track values of the Manchester benchmarks
+    (S. Iwnicki, "The Manchester benchmarks for rail vehicle simulation", Vehicle System
+    Dynamics 30 (1998) 295-313), 43 MN/m and 240 kN s/m, quoted from memory and not checked
+    against the paper here. The mass is railwear's assumption (both rails over about 3 m with
+    part of the sleepers): it sets the track's lateral resonance (sqrt(k/m)/(2 pi) = 74 Hz),
+    not its quasi-static deflection (F/k: 1.2 mm under 50 kN)."""
+
+    lateral: bool = Field(False, description="the track moves laterally under every wheelset (false: laterally rigid)")
+    lateral_stiffness: float = Field(43.0e6, gt=0, le=1e10, description="k_t, under one wheelset, both rails [N/m]")
+    lateral_damping: float = Field(240.0e3, ge=0, le=1e8, description="c_t, under one wheelset, both rails [N s/m]")
+    lateral_mass: float = Field(200.0, ge=10.0, le=1.0e4, description="m_t, moving with one wheelset (10..10,000 kg) [kg]")
+
+
 class VehicleRunConfig(ConfigFile):
     """A whole vehicle run: one section per part."""
 
@@ -165,6 +182,7 @@ class VehicleRunConfig(ConfigFile):
     bogie: BogieSection = BogieSection()
     secondary: SecondarySection = SecondarySection()
     car_body: CarBodySection = CarBodySection()
+    track_flexibility: TrackFlexibilitySection = TrackFlexibilitySection()
     profiles: ProfilesSection = ProfilesSection()
     normal: NormalSection = NormalSection()
     creep: CreepSection = CreepSection()

@@ -42,6 +42,9 @@ def state_names(config: VehicleRunConfig) -> tuple[tuple[str, ...], tuple[str, .
     if config.vehicle.bogies == 2:
         names += ["body_y", "body_psi"] + (["body_roll"] if config.car_body.roll else [])
         units += ["m", "rad"] + (["rad"] if config.car_body.roll else [])
+    if config.track_flexibility.lateral:
+        names += [f"track{i + 1}_y" for i in range(config.n_wheelsets)]
+        units += ["m"] * config.n_wheelsets
     rates = [name.replace("_y", "_dy").replace("_psi", "_dpsi").replace("_roll", "_droll") for name in names]
     rate_units = [unit + "/s" for unit in units]
     spins = [f"wheelset{i + 1}_omega" for i in range(config.n_wheelsets)] if config.wheelset.spin_dof else []
@@ -91,7 +94,8 @@ class VehicleModel(DynamicalModel):
         self.irregularity = self.contact_model.irregularity
         self.events = self.contact_model.events
         self.layout = VK.state_layout(self.config.vehicle.bogies, self.config.wheelset.spin_dof,
-                                      self.config.bogie.roll, self.config.car_body.roll)
+                                      self.config.bogie.roll, self.config.car_body.roll,
+                                      self.config.track_flexibility.lateral)
         self.state_names, self.state_units = state_names(self.config)
         assert len(self.state_names) == self.layout["n_state"]
         self.n_aux = VK.n_aux(self.config.vehicle.bogies)
@@ -149,6 +153,10 @@ class VehicleModel(DynamicalModel):
             "body_mass": c.car_body.mass, "body_yaw_inertia": c.car_body.yaw_inertia,
             "body_roll_inertia": c.car_body.roll_inertia, "body_height": c.car_body.height,
             "bogie_semi_spacing": c.car_body.bogie_semi_spacing,
+            "track_lateral": float(c.track_flexibility.lateral),
+            "track_lateral_stiffness": c.track_flexibility.lateral_stiffness,
+            "track_lateral_damping": c.track_flexibility.lateral_damping,
+            "track_lateral_mass": c.track_flexibility.lateral_mass,
         }
         for i, torque in enumerate(torques):
             values[f"torque_{i + 1}"] = torque
@@ -216,6 +224,8 @@ class VehicleModel(DynamicalModel):
             body, _, kind = name.partition("_")
             if body.startswith("wheelset"):
                 out.append(c.wheelset.mass if kind == "y" else c.wheelset.yaw_inertia)
+            elif body.startswith("track"):
+                out.append(c.track_flexibility.lateral_mass)
             elif body.startswith("bogie"):
                 out.append({"y": c.bogie.mass, "psi": c.bogie.yaw_inertia, "roll": c.bogie.roll_inertia}[kind])
             else:

@@ -131,12 +131,14 @@ def reference_rhs(model, t: float, y: np.ndarray, packed: np.ndarray):
     spins = np.zeros(n_w)
     torques = c.wheelset_torques()
     events = []
+    track_forces = []
     for i, ws in enumerate(wheelsets):
         ds = per_wheelset[i]
         frame = frames[i // 2]
         kappa, cant, _ = _kappa(model, ws.x)
         y_track, dy_track, _, dz_track, cross = WR._irregularity(model.contact_model, ws.x)
-        shift, shift_rate = ws.y - y_track, ws.dy - v * dy_track
+        rail_y, rail_dy = at.get(f"track{i + 1}_y", 0.0), at.get(f"track{i + 1}_dy", 0.0)
+        shift, shift_rate = ws.y - y_track - rail_y, ws.dy - v * dy_track - rail_dy
         grid = ds["y"]
         sc = float(np.clip(shift, grid[0], grid[-1]))
         ws.roll = float(ds["roll_angle"](sc))
@@ -144,10 +146,12 @@ def reference_rhs(model, t: float, y: np.ndarray, packed: np.ndarray):
         ws.force = ws.yaw_moment = ws.roll_moment = 0.0
         deflection = stage(ws, frame, a if i % 2 == 0 else -a, r0, model, primary, loads["primary"])
         omega = v / r0 + (at.get(f"wheelset{i + 1}_omega", 0.0))
-        contact = WR.reference_contact(WR_config(model), ds, shift, shift_rate, ws.psi, ws.dy, ws.dpsi + v * kappa,
+        contact = WR.reference_contact(WR_config(model), ds, shift, shift_rate, ws.psi, ws.dy - rail_dy,
+                                       ws.dpsi + v * kappa,
                                        omega, v, v * dz_track, loads["axle"], ws.roll_moment, law, estimate)
         unbalanced = c.wheelset.mass * (-v**2 * kappa + GRAVITY * (cant + cross))
         ws.force += contact["force_y"] + unbalanced
+        track_forces.append(contact["force_y"])
         ws.yaw_moment += contact["moment_z"]
         spins[i] = contact["moment_spin"] + torques[i]
         base = VK.N_AUX_HEADER + i * VK.N_WHEELSET_BLOCK
@@ -191,6 +195,11 @@ def reference_rhs(model, t: float, y: np.ndarray, packed: np.ndarray):
         accelerations[f"bogie{j + 1}_dy"] = frame.force / c.bogie.mass
         accelerations[f"bogie{j + 1}_dpsi"] = frame.yaw_moment / c.bogie.yaw_inertia
         accelerations[f"bogie{j + 1}_droll"] = frame.roll_moment / c.bogie.roll_inertia
+    flex = c.track_flexibility
+    for i, force_y in enumerate(track_forces):
+        rail_y, rail_dy = at.get(f"track{i + 1}_y", 0.0), at.get(f"track{i + 1}_dy", 0.0)
+        accelerations[f"track{i + 1}_dy"] = (-force_y - flex.lateral_stiffness * rail_y
+                                              - flex.lateral_damping * rail_dy) / flex.lateral_mass
     accelerations["body_dy"] = body.force / c.car_body.mass
     accelerations["body_dpsi"] = body.yaw_moment / c.car_body.yaw_inertia
     accelerations["body_droll"] = body.roll_moment / c.car_body.roll_inertia
@@ -251,7 +260,10 @@ def conformance_cases(cls):
                                      "track": {**curve, "irregularity": "ore-low", "irregularity_length": 512.0}}),
                         ("coach-2", {**coach, "vehicle": {"bogies": 2}}),
                         ("coach-2-elastic", {**coach, "vehicle": {"bogies": 2}, "normal": {"contact": "elastic"},
-                                             "creep": {"law": "polach", "flange_friction": 0.15}})):
+                                             "creep": {"law": "polach", "flange_friction": 0.15}}),
+                        ("coach-1-elastic-flexible-track", {**coach, "vehicle": {"bogies": 1},
+                                                            "normal": {"contact": "elastic"},
+                                                            "track_flexibility": {"lateral": True}})):
         config = build_vehicle_config(data)
         model = cls(config, speed=30.0)
         assert isinstance(model.track, TrackSection)

@@ -86,3 +86,33 @@ def test_the_leading_wheelset_runs_on_its_flange_in_tight_curves(coach):
               for radius in (600.0, 300.0, 150.0)]
     assert angles[0] < angles[1] < angles[2]
     assert math.isfinite(angles[2])
+
+
+def test_lateral_track_flexibility_moves_the_rails_and_keeps_the_curving_forces(leading_bogie):
+    """On a laterally flexible track ([track_flexibility] lateral) quasi-static curving is the
+    rigid track's, displaced: the wheel-rail geometry, hence the contact forces, are those of the
+    rigid track: flange and vertical forces to 1 % and lateral forces to 3 % (the bounds set:
+    the two wheelsets' tracks deflect differently, which turns the bogie a little), and every wheelset's track deflects by
+    the net lateral force of its wheels over k_t (to 1 %: the rows' forces are the wheels' Y in
+    the track plane; the steady state is solved to 1 N)."""
+    config = leading_bogie.config
+    flexible = VehicleModel(config.model_copy(update={
+        "track_flexibility": config.track_flexibility.model_copy(update={"lateral": True})}))
+    k_t = flexible.config.track_flexibility.lateral_stiffness
+    radii = [300.0, 150.0]
+    rigid = vehicle_curving(leading_bogie, radii, cant=0.05, speed=15.0)
+    moved = vehicle_curving(flexible, radii, cant=0.05, speed=15.0)
+    assert rigid.all_converged and moved.all_converged
+    assert all(check["lateral_force_balance"] == pytest.approx(1.0, abs=5e-3) for check in moved.checks)
+    for a, b in zip(rigid.rows, moved.rows):
+        assert (a["radius_m"], a["wheelset"]) == (b["radius_m"], b["wheelset"])
+        for key in ("outer_flange_force_N", "outer_vertical_force_N", "inner_vertical_force_N"):
+            assert b[key] == pytest.approx(a[key], rel=1e-2, abs=50.0), (key, a, b)
+        # the leading and trailing wheelsets' tracks deflect differently (0.45 and 0.2 mm at
+        # R 150 m), which turns the bogie a little against its rails: 2 % on the trailing Y
+        assert b["outer_lateral_force_N"] == pytest.approx(a["outer_lateral_force_N"], rel=3e-2, abs=50.0), (a, b)
+        deflection = moved.states[b["radius_m"]][flexible.index(f"track{b['wheelset']}_y")]
+        # each wheel's Y is positive towards its own flange: the net force outwards is Y_o - Y_i
+        net = b["outer_lateral_force_N"] - b["inner_lateral_force_N"]
+        assert -k_t * deflection == pytest.approx(net, rel=1e-2, abs=20.0), (deflection, b)  # outwards = -y
+    assert max(abs(y[flexible.index("track1_y")]) for y in moved.states.values()) > 1e-4  # not all nil

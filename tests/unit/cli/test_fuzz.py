@@ -150,7 +150,9 @@ def _wrong_type(info) -> st.SearchStrategy:
         return st.one_of(text.filter(lambda v: v not in allowed), st.integers(), st.booleans(), others)
     if kind == "str":
         return st.one_of(st.integers(), st.booleans(), st.lists(st.integers(-5, 5), max_size=2))
-    return st.one_of(st.integers(), st.lists(st.integers(-5, 5), min_size=1, max_size=2))
+    # a list field (per-wheelset torques, cases, ...): a number, or a list of tables; a list of
+    # numbers could be right (two torques for the two wheelsets of one bogie are)
+    return st.one_of(st.integers(), st.lists(st.just({"a": 1}), min_size=1, max_size=2))
 
 
 def _out_of_range(info) -> st.SearchStrategy | None:
@@ -248,13 +250,20 @@ def bad_vehicle_config():
 
 
 def bad_profile_wear_config():
-    return config_strategy(lambda: tomllib.loads(PROFILE_WEAR.read_text()), PROFILE_WEAR_FIELDS,
+    return config_strategy(lambda: _one_step(tomllib.loads(PROFILE_WEAR.read_text())), PROFILE_WEAR_FIELDS,
                            PROFILE_WEAR_SECTIONS)
 
 
+def _one_step(data: dict) -> dict:
+    """A profile-wear example cut to one outer step: a mutation that slips through as valid
+    then fails its exit-2 check in seconds, not after the example's 2,000 km."""
+    data.setdefault("outer", {})["max_steps"] = 1
+    return data
+
+
 def bad_vehicle_profile_wear_config():
-    return config_strategy(lambda: tomllib.loads(VEHICLE_PROFILE_WEAR.read_text()), VEHICLE_PROFILE_WEAR_FIELDS,
-                           VEHICLE_PROFILE_WEAR_SECTIONS)
+    return config_strategy(lambda: _one_step(tomllib.loads(VEHICLE_PROFILE_WEAR.read_text())),
+                           VEHICLE_PROFILE_WEAR_FIELDS, VEHICLE_PROFILE_WEAR_SECTIONS)
 
 
 MEASURED = ROOT / "configs" / "profile_wear_measured.toml"

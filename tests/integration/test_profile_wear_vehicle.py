@@ -132,7 +132,14 @@ def test_the_applied_depth_control_resumes_with_the_same_bits_and_keeps_the_volu
 
 
 def test_a_centred_tangent_gives_mirror_image_wear_on_every_wheelset():
-    run = ProfileWearRun(config([tangent()], max_steps=2, final_mileage_km=1e6))
+    """Left and right rates of a centred tangent agree to 1e-9. On the example's laterally
+    flexible track the difference is the inner integration's error in the symmetric state
+    (6.6e-8 at the example's rtol 1e-4 / atol 1e-7, 6.7e-10 at 1e-6 / 1e-9: it scales with the
+    tolerance; on a rigid track 7e-12 at either): the test runs at the tighter one."""
+    cfg = config([tangent()], max_steps=2, final_mileage_km=1e6)
+    assert cfg.track_flexibility.lateral  # the example's track
+    cfg = cfg.model_copy(update={"inner": cfg.inner.model_copy(update={"rtol": 1e-6, "atol": 1e-9})})
+    run = ProfileWearRun(cfg)
     run.run()
     for entry in run.entries[1:]:
         for name in ("wheelset1_wheel", "wheelset2_wheel", "rail"):

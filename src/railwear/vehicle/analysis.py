@@ -40,6 +40,9 @@ def body_lengths(model) -> dict:
         out[f"bogie{j + 1}"] = (a, c.bogie.height)
     if c.vehicle.bogies == 2:
         out["body"] = (c.car_body.bogie_semi_spacing, c.car_body.height)
+    if c.track_flexibility.lateral:  # the track under each wheelset: a lateral displacement only
+        for i in range(model.n_wheelsets):
+            out[f"track{i + 1}"] = (0.0, 0.0)
     return out
 
 

@@ -66,11 +66,12 @@ def case_run_config(config, case: CaseSpec):
         wheelset = config.wheelset
         if case.torque is not None:
             wheelset = wheelset.model_copy(update={"torque": case.torque, "torques": None})
-        return VehicleRunConfig(vehicle=config.vehicle, wheelset=wheelset, primary=config.primary, bogie=config.bogie,
-                                secondary=config.secondary, car_body=config.car_body,
-                                track_flexibility=config.track_flexibility, profiles=config.profiles,
-                                normal=config.normal, creep=creep, track=track, events=config.events,
-                                inner=config.inner, simulation=simulation, base_directory=config.base_directory)
+        # every section the two configs share as it is (a section added to both needs no line
+        # here); the case's own creep, track, simulation and wheelset torque replace theirs
+        shared = {name: getattr(config, name) for name in VehicleRunConfig.model_fields
+                  if name in type(config).model_fields}
+        return VehicleRunConfig(**{**shared, "wheelset": wheelset, "creep": creep, "track": track,
+                                   "simulation": simulation})
     wheelset = config.wheelset if case.axle_load is None else config.wheelset.model_copy(update={"axle_load": case.axle_load})
     return WheelsetRunConfig(model=config.model, wheelset=wheelset, profiles=config.profiles, normal=config.normal,
                              creep=creep, track=track, events=config.events, inner=config.inner,

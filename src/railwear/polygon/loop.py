@@ -111,19 +111,28 @@ def static_track(model: WheelTrackModel) -> tuple[list, float]:
     return statics, delta_ref
 
 
-class WheelOnTrack:
-    """The time-domain model of one wheel on its rail (arrays for :func:`kernel.collect`)."""
+class _OnTrack:
+    """What both time-domain models hold: the config, the linearised model, the nominal radius
+    R_0 [m], the static load N_0 [N], the Hertz constant C_H = N_0 / delta_0^(3/2) [N/m^1.5], and
+    the static track under N_0 with the contact's reference approach (:func:`static_track`)."""
 
     def __init__(self, config: PolygonConfig, model: WheelTrackModel | None = None):
         self.config = config
         self.model = WheelTrackModel(config) if model is None else model
         m = self.model
-        track = m.track
         self.r0 = m.wheel_radius
         self.n0 = m.static_load
         self.c_hertz = m.static_load / m.hertz.approach ** 1.5
-        self.residual = track.residual_compliance
         self._statics, self.delta_ref = static_track(m)
+
+
+class WheelOnTrack(_OnTrack):
+    """The time-domain model of one wheel on its rail (arrays for :func:`kernel.collect`)."""
+
+    def __init__(self, config: PolygonConfig, model: WheelTrackModel | None = None):
+        super().__init__(config, model)
+        track = self.model.track
+        self.residual = track.residual_compliance
         self.arrays = track.kernel_arrays()
 
     def start(self) -> WheelState:
@@ -170,7 +179,7 @@ class AxleState:
     x0: float = 0.0
 
 
-class AxleOnTrack:
+class AxleOnTrack(_OnTrack):
     """The time-domain model of the axle's wheels on their rails, the track reduced to its complex
     modes below ``loop.track_cutoff`` (:mod:`railwear.polygon.modal`, kernel
     :func:`kernel.collect_modal`)."""
@@ -178,18 +187,13 @@ class AxleOnTrack:
     def __init__(self, config: PolygonConfig, model: WheelTrackModel | None = None):
         from railwear.polygon.modal import reduce_track
 
-        self.config = config
-        self.model = WheelTrackModel(config) if model is None else model
+        super().__init__(config, model)
         m = self.model
         track = m.track
-        self.r0 = m.wheel_radius
-        self.n0 = m.static_load
-        self.c_hertz = m.static_load / m.hertz.approach ** 1.5
         self.modal = reduce_track(track, config.loop.track_cutoff)
-        statics, self.delta_ref = static_track(m)
-        n = statics[0].size
+        n = self._statics[0].size
         y = np.zeros(2 * n)
-        y[:n] = statics[0]
+        y[:n] = self._statics[0]
         self._eta0 = self.modal.to_modal @ y
         x0 = float(m.positions[0])
         phi = track.mode_shapes(x0)

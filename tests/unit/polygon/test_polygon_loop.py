@@ -8,29 +8,16 @@ railwear.polygon.model (a frequency-domain model, no time integration) for the s
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from railwear.polygon.config import build_polygon_config
 from railwear.polygon.kernel import contact_force
 from railwear.polygon.loop import AxleOnTrack, WheelOnTrack, initial_deviation, run_loop
 from railwear.polygon.model import WheelTrackModel
 
-ROOT = Path(__file__).resolve().parents[3]
-METRO = ROOT / "configs" / "polygon_metro.toml"
-
-
-def small_config(**loop):
-    """The metro example on a short ring (16 bays, modes down to 1 m: 35 rail modes) for speed."""
-    data = tomllib.loads(METRO.read_text())
-    data["track"]["vertical"].update(bays=16, shortest_wavelength=1.0)
-    data["spectrum"]["bay_positions"] = 8
-    data["loop"].update({"nodes": 128, "revolutions": 5, **loop})
-    return build_polygon_config(data, "test")
+from polygon_example import small_config
 
 
 def test_contact_force_solves_hertz_in_series_with_a_compliance():

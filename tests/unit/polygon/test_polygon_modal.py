@@ -5,29 +5,21 @@ equations, and the track's own receptance."""
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq
 
-from railwear.polygon.config import build_polygon_config
 from railwear.polygon.loop import AxleOnTrack, WheelOnTrack
 from railwear.polygon.modal import mode_step, reduce_track, wheel_step
 from railwear.surfaces.periodic import PeriodicSplineSurface
 
-ROOT = Path(__file__).resolve().parents[3]
-METRO = ROOT / "configs" / "polygon_metro.toml"
-
+import polygon_example
 
 def small_config(**loop):
-    data = tomllib.loads(METRO.read_text())
-    data["track"]["vertical"].update(bays=16, shortest_wavelength=1.0)
-    data["spectrum"]["bay_positions"] = 8
-    data["loop"].update({"nodes": 128, "revolutions": 5, "wheels": 1, **loop})
-    return build_polygon_config(data, "test")
+    """The shared small metro config with one wheel unless ``loop`` says otherwise."""
+    return polygon_example.small_config(**{"wheels": 1, **loop})
 
 
 @pytest.mark.parametrize("lam", [-3.0 + 2000.0j, -1e-3 + 1e-2j, -500.0 + 0.0j])

@@ -36,22 +36,34 @@ def _config(tmp_path: Path, steps: int) -> Path:
     return path
 
 
-def _interrupt_after_first_step(args: list[str], out: Path) -> tuple[int, str]:
+def _interrupt_when(args: list[str], ready, wait: float, settle: float = 0.0, poll: float = 0.05,
+                    check=None, answer: float = 120.0) -> tuple[int, str]:
+    """(exit code, output) of ``railwear ARGS`` sent SIGINT once ``ready()`` holds (within
+    ``wait`` seconds) and ``settle`` seconds later, which must end it within ``answer`` seconds;
+    ``check()`` runs just before the signal. The process group is killed on the way out
+    whatever happened."""
     proc = subprocess.Popen([sys.executable, "-m", "railwear.cli", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        deadline = time.monotonic() + 300
-        while not (out / "journal" / "step_000001.json").exists():
+        deadline = time.monotonic() + wait
+        while not ready():
             assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"
-            time.sleep(0.05)
-        time.sleep(0.3)  # inside the second step's collections
+            time.sleep(poll)
+        time.sleep(settle)
+        if check is not None:
+            check()
         os.killpg(proc.pid, signal.SIGINT)
-        output, _ = proc.communicate(timeout=120)
+        output, _ = proc.communicate(timeout=answer)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=30)
     return proc.returncode, output
+
+
+def _interrupt_after_first_step(args: list[str], out: Path) -> tuple[int, str]:
+    # 0.3 s after the first journal entry: inside the second step's collections
+    return _interrupt_when(args, lambda: (out / "journal" / "step_000001.json").exists(), wait=300, settle=0.3)
 
 
 # the serial run marked slow (8 s): the Dask run, whose workers printed the tracebacks, stays in the fast set
@@ -83,22 +95,14 @@ def test_interrupted_before_the_first_step_leaves_nothing(tmp_path):
     """SIGINT while the run starts (the journal has no entry yet): nothing is kept, one line."""
     cfg = _config(tmp_path, steps=3)
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "railwear.cli", "profile-wear", str(cfg), "--out", str(out),
-                             "--workers", "0", "--no-figures"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120
-        while not (out / "run.json").exists():
-            assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"
-            time.sleep(0.01)
+
+    def not_too_late():
         assert not (out / "journal" / "step_000000.json").exists(), "too late: the first entry is written"
-        os.killpg(proc.pid, signal.SIGINT)
-        output, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=30)
-    assert proc.returncode == EXIT_INTERRUPTED, output
+
+    code, output = _interrupt_when(["profile-wear", str(cfg), "--out", str(out), "--workers", "0", "--no-figures"],
+                                   lambda: (out / "run.json").exists(), wait=120, poll=0.01, check=not_too_late,
+                                   answer=60)
+    assert code == EXIT_INTERRUPTED, output
     assert output.strip() == "railwear profile-wear: interrupted before the first step; nothing was kept", output
     assert not out.exists() or not any(out.iterdir()), sorted(out.rglob("*"))
 
